@@ -7,8 +7,9 @@
 //!   Exchange instance, initialize and simulate, take, serialize, deserialize, restore and free
 //!   FMU states, provoke an error, reset, free both instances (and FreeInstance(NULL)), dlclose.
 //!   Prints `cycle: n ok` at the end; exits non-zero on any unexpected status.
-//! - `stiff-step`: E_w = 1e100 (accepted: finite and positive), one fmi2DoStep(0, 1e-3); prints
-//!   the status, the time it took and the solver's step count.
+//! - `stiff-step`: the stiffest wheel the declared ranges allow (K_user = 1e15, m = 1e-3 kg,
+//!   F_preload = 1e9 N: omega0 = 1.2e8 rad/s), one fmi2DoStep(0, 1e-3); prints the status, the
+//!   time it took and the solver's step count.
 //!
 //! The library comes from `target/fmu/HertzWheel.fmu` (or `$HERTZWHEEL_FMU`).
 
@@ -117,7 +118,7 @@ fn main() {
         "stiff-step" => {
             let fmu = Fmu::load(&path);
             let i = fmu.cs();
-            i.initialize(0.0, &[("E_w", 1e100)], &[]);
+            i.initialize(0.0, &[("K_user", 1e15), ("m", 1e-3), ("F_preload", 1e9)], &[("stiffness_model", 4)]);
             println!("stiff-step: K = {:e}, omega0 = {:e}", i.real("K"), i.real("omega0"));
             let started = Instant::now();
             let s = i.do_step(0.0, 1e-3);

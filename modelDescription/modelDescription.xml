@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HertzWheel" guid="{78bcec3a-d903-baee-b845-0b10f2a59bdb}" description="Wheel on an irregular rail through a Hertzian contact; the master supplies the rail position r" version="0.1.0" generationTool="fmi-layer (serde + quick-xml)" generationDateAndTime="2026-12-13T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="1">
+<fmiModelDescription fmiVersion="2.0" modelName="HertzWheel" guid="{3224af00-b80c-28d4-07e4-7dde9fa78da4}" description="Wheel on an irregular rail through a Hertzian contact; the master supplies the rail position r" version="0.1.0" generationTool="fmi-layer (serde + quick-xml)" generationDateAndTime="2026-12-13T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="1">
   <ModelExchange modelIdentifier="HertzWheel" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="HertzWheel" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="2" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -46,58 +46,58 @@
   <DefaultExperiment startTime="0" stopTime="0.05" tolerance="0.00000001" stepSize="0.0001"/>
   <ModelVariables>
     <ScalarVariable name="m" valueReference="0" description="wheel(set) mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="1200"/>
+      <Real unit="kg" min="0.001" max="10000000" start="1200"/>
     </ScalarVariable>
     <ScalarVariable name="F_preload" valueReference="1" description="static preload towards the rail, weight included" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N" start="1551.6"/>
+      <Real unit="N" min="0" max="1000000000" start="1551.6"/>
     </ScalarVariable>
     <ScalarVariable name="E_w" valueReference="2" description="wheel Young's modulus" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Pa" start="200000000000"/>
+      <Real unit="Pa" min="100000" max="10000000000000" start="200000000000"/>
     </ScalarVariable>
     <ScalarVariable name="nu_w" valueReference="3" description="wheel Poisson's ratio" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="0.28"/>
+      <Real unit="1" min="-1" max="0.5" start="0.28"/>
     </ScalarVariable>
     <ScalarVariable name="d_w" valueReference="4" description="wheel rolling diameter" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.8461"/>
+      <Real unit="m" min="0.001" max="10000" start="0.8461"/>
     </ScalarVariable>
     <ScalarVariable name="E_r" valueReference="5" description="rail Young's modulus" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Pa" start="200000000000"/>
+      <Real unit="Pa" min="100000" max="10000000000000" start="200000000000"/>
     </ScalarVariable>
     <ScalarVariable name="nu_r" valueReference="6" description="rail Poisson's ratio" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="0.28"/>
+      <Real unit="1" min="-1" max="0.5" start="0.28"/>
     </ScalarVariable>
     <ScalarVariable name="d_r" valueReference="7" description="rail diameter in the rolling direction (INF: straight rail; finite: roller rig)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="INF"/>
+      <Real unit="m" min="0.001" start="INF"/>
     </ScalarVariable>
     <ScalarVariable name="R_w_profile" valueReference="8" description="transverse radius of the wheel profile, elliptic model (INF: flat)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="INF"/>
+      <Real unit="m" min="0.001" start="INF"/>
     </ScalarVariable>
-    <ScalarVariable name="R_r_head" valueReference="9" description="transverse radius of the rail head, elliptic model" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.3"/>
+    <ScalarVariable name="R_r_head" valueReference="9" description="transverse radius of the rail head, elliptic model (INF: flat)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.001" start="0.3"/>
     </ScalarVariable>
     <ScalarVariable name="stiffness_model" valueReference="10" description="contact stiffness law: 1 paper, 2 Hertz two-body circular, 3 Hertz elliptic, 4 user" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="4" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="K_user" valueReference="11" description="Hertz constant used by stiffness_model = 4" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m1.5" start="1000000000"/>
+      <Real unit="N/m1.5" min="1000" max="1000000000000000" start="1000000000"/>
     </ScalarVariable>
     <ScalarVariable name="c_contact" valueReference="12" description="viscous contact damping, acting only in contact" causality="parameter" variability="tunable" initial="exact">
-      <Real unit="N.s/m" start="0"/>
+      <Real unit="N.s/m" min="0" max="1000000000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="y_start" valueReference="13" description="initial displacement from static equilibrium, relative to r(t0)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-10" max="10" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="v_start" valueReference="14" description="initial velocity relative to the rail" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0"/>
+      <Real unit="m/s" min="-100" max="100" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="tolerance" valueReference="15" description="integrator tolerance, relative to the static deflection (a tolerance from fmi2SetupExperiment overrides it)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.00000001"/>
     </ScalarVariable>
     <ScalarVariable name="r" valueReference="16" description="rail surface position under the wheel, positive towards the rail (a dip is positive)" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-10000" max="10000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="F_ext" valueReference="17" description="external force on the wheel from a coupled model, positive towards the rail" causality="input" variability="continuous">
-      <Real unit="N" start="0"/>
+      <Real unit="N" min="-1000000000" max="1000000000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="x" valueReference="18" description="wheel centre displacement, positive towards the rail (continuous state)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>

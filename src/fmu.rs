@@ -140,10 +140,32 @@ struct Run {
 #[derive(Clone, Debug)]
 pub struct WheelFmu {
     settings: Settings,
-    /// Derived from `settings`, refreshed whenever a batch of sets is committed.
+    /// Derived from `settings`, refreshed whenever a batch of sets changes a parameter.
     derived: Derived,
     time: f64,
     run: Option<Run>,
+}
+
+/// The outputs at one instant.
+struct OutputValues {
+    state: State,
+    deflection: f64,
+    contact_force: f64,
+    acceleration: f64,
+}
+
+impl OutputValues {
+    fn value(&self, output: Output, derived: &Derived) -> f64 {
+        match output {
+            Output::Displacement => self.state[0],
+            Output::Velocity => self.state[1],
+            Output::Acceleration => self.acceleration,
+            Output::Deflection => self.deflection,
+            Output::ContactForce => self.contact_force,
+            Output::ContactRadius => derived.contact_patch(self.contact_force).0,
+            Output::PeakPressure => derived.contact_patch(self.contact_force).1,
+        }
+    }
 }
 
 /// The continuous Real outputs that have time derivatives and partials.
@@ -200,6 +222,33 @@ impl WheelFmu {
 
     fn observe(&self) -> Observables {
         Observables::at(&self.wheel_dynamics(self.time), &self.derived, self.time, &self.state())
+    }
+
+    /// The outputs' values alone: the master reads them every step, so they are computed
+    /// without the rates and partials of [`Observables`].
+    fn output_values(&self) -> OutputValues {
+        let state = self.state();
+        let dynamics = self.wheel_dynamics(self.time);
+        OutputValues {
+            state,
+            deflection: dynamics.deflection(self.time, &state).0,
+            contact_force: dynamics.contact_force(self.time, &state),
+            acceleration: dynamics.acceleration(self.time, &state),
+        }
+    }
+
+    /// Refuses what would make the motion at the current instant non-finite: finite inputs
+    /// and states far enough apart overflow the contact force.
+    fn check_motion(&self) -> Result<(), String> {
+        let values = self.output_values();
+        if values.acceleration.is_finite() {
+            return Ok(());
+        }
+        let s = &self.settings;
+        Err(format!(
+            "x = {:e}, v = {:e} with r = {:e}, F_ext = {:e} give a contact force of {:e} N and an acceleration of {:e} m/s2",
+            values.state[0], values.state[1], s.rail.value, s.external_force.value, values.contact_force, values.acceleration
+        ))
     }
 
     fn statistics(&self) -> Statistics {
@@ -304,27 +353,30 @@ impl FmuModel for WheelFmu {
     }
 
     fn validate(&self) -> Result<(), String> {
-        self.settings.validate()
+        self.settings.validate()?;
+        self.check_motion()
     }
 
-    fn refresh(&mut self) {
+    fn refresh(&mut self) -> Result<(), String> {
         self.derived = self.settings.wheel.derive();
+        self.derived.check()?;
+        self.check_motion()
     }
 
     fn real(&self, var: Var) -> f64 {
         match observable(var) {
-            Some(output) => self.observe().value(output),
+            Some(output) => self.output_values().value(output, &self.derived),
             None => self.setting_or_constant(var),
         }
     }
 
-    /// The outputs of one call share one evaluation of the observables.
-    fn reals(&self, vars: &[Var], out: &mut [f64]) {
-        let observables = vars.iter().any(|v| observable(*v).is_some()).then(|| self.observe());
+    /// The outputs of one call share one evaluation of the motion.
+    fn reals(&self, vars: impl Iterator<Item = Var> + Clone, out: &mut [f64]) {
+        let values = vars.clone().any(|v| observable(v).is_some()).then(|| self.output_values());
         for (value, var) in out.iter_mut().zip(vars) {
-            *value = match (observable(*var), &observables) {
-                (Some(output), Some(observables)) => observables.value(output),
-                _ => self.setting_or_constant(*var),
+            *value = match (observable(var), &values) {
+                (Some(output), Some(values)) => values.value(output, &self.derived),
+                _ => self.setting_or_constant(var),
             };
         }
     }
@@ -343,7 +395,7 @@ impl FmuModel for WheelFmu {
 
     fn boolean(&self, var: Var) -> bool {
         match var {
-            Var::InContact => self.observe().value(Output::Deflection) > 0.0,
+            Var::InContact => self.output_values().deflection > 0.0,
             _ => unreachable!("the layer asks Boolean variables only"),
         }
     }
@@ -415,19 +467,19 @@ impl FmuModel for WheelFmu {
             let name = if i == 0 { "x" } else { "v" };
             return Err(format!("{name} = {value} is not allowed: must be finite"));
         }
-        self.run_mut().state = State::new(states[0], states[1]);
-        Ok(())
+        let previous = std::mem::replace(&mut self.run_mut().state, State::new(states[0], states[1]));
+        self.check_motion().inspect_err(|_| self.run_mut().state = previous)
     }
 
     fn derivatives(&self, out: &mut [f64]) {
-        let observables = self.observe();
-        out[0] = observables.value(Output::Velocity);
-        out[1] = observables.value(Output::Acceleration);
+        let values = self.output_values();
+        out[0] = values.state[1];
+        out[1] = values.acceleration;
     }
 
     /// The event indicator `delta`: it changes sign at contact loss and re-contact.
     fn event_indicators(&self, out: &mut [f64]) {
-        out[0] = self.observe().value(Output::Deflection);
+        out[0] = self.output_values().deflection;
     }
 
     fn nominals(&self, out: &mut [f64]) {
@@ -471,7 +523,9 @@ impl FmuModel for WheelFmu {
         let mut model = Self::new();
         let settings = &mut model.settings;
         for variable in settable_reals() {
-            *settings.real_mut(variable.var).expect("settable") = input.f64()?;
+            let value = input.f64()?;
+            variable.check_range(value)?;
+            *settings.real_mut(variable.var).expect("settable") = value;
         }
         settings.set_stiffness_model(input.u32()? as i32)?;
         for input_var in [Var::Rail, Var::ExternalForce] {
@@ -480,7 +534,7 @@ impl FmuModel for WheelFmu {
             slot.acceleration = input.f64()?;
         }
         settings.validate()?;
-        model.refresh();
+        model.refresh()?;
         model.time = input.f64()?;
         if !model.time.is_finite() {
             return Err("the FMU state holds a non-finite time".into());
@@ -513,6 +567,7 @@ impl FmuModel for WheelFmu {
             let memory = Memory { proposed_step, contact_side, statistics };
             model.run = Some(Run { integrator: Integrator::resume(tolerance, memory), state });
         }
+        model.check_motion()?;
         Ok(model)
     }
 }

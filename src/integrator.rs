@@ -64,7 +64,9 @@ impl WheelDynamics {
     }
 
     pub fn acceleration(&self, t: f64, y: &State) -> f64 {
-        (self.preload + self.external_force.at(t) - self.contact_force(t, y)) / self.mass
+        // A product, not a quotient: inlined into a step, the reciprocal is computed once and
+        // each stage's critical path loses a division.
+        (self.preload + self.external_force.at(t) - self.contact_force(t, y)) * (1.0 / self.mass)
     }
 
     fn derivative(&self, t: f64, y: &State) -> State {
@@ -318,6 +320,12 @@ const D: [[f64; 16]; 4] = [
 ];
 
 const SAFETY: f64 = 0.9;
+
+/// `error^(-1/8)`, the step-size factor of an eighth-order method, as three square roots:
+/// cheaper than `powf` on every step.
+fn shrink_factor(error: f64) -> f64 {
+    error.sqrt().sqrt().sqrt().recip()
+}
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
 
@@ -399,11 +407,17 @@ impl Integrator {
         dynamics.derivative(t, y)
     }
 
-    /// Stage `s` state: `y + h * sum_j A[s][j] k_j`.
-    fn stage_state(&self, y: &State, h: f64, s: usize) -> State {
+    /// Stage `S` state: `y + h * sum_j A[S][j] k_j`. `S` is a constant so that the sum unrolls
+    /// and the tableau's structural zeros drop out at compile time.
+    #[inline(always)]
+    fn stage_state<const S: usize>(&self, y: &State, h: f64) -> State {
         let mut sum = State::zeros();
-        for j in 0..s {
-            sum += self.stages[j] * A[s][j];
+        let mut j = 0;
+        while j < S {
+            if A[S][j] != 0.0 {
+                sum += self.stages[j] * A[S][j];
+            }
+            j += 1;
         }
         y + sum * h
     }
@@ -411,11 +425,14 @@ impl Integrator {
     /// One trial step from `(t, y)` with `stages[0] = f(t, y)`; returns the 8th-order solution
     /// and the scaled error norm.
     fn trial_step(&mut self, dynamics: &WheelDynamics, t: f64, y: &State, h: f64) -> (State, f64) {
-        for s in 1..STAGES {
-            let ys = self.stage_state(y, h, s);
-            self.stages[s] = self.evaluate(dynamics, t + C[s] * h, &ys);
+        macro_rules! stages {
+            ($($s:literal)*) => {$(
+                let ys = self.stage_state::<$s>(y, h);
+                self.stages[$s] = self.evaluate(dynamics, t + C[$s] * h, &ys);
+            )*};
         }
-        let y_new = self.stage_state(y, h, STAGES);
+        stages!(1 2 3 4 5 6 7 8 9 10 11);
+        let y_new = self.stage_state::<STAGES>(y, h);
         let scale = State::new(
             self.tolerance.relative * self.tolerance.length_scale,
             self.tolerance.relative * self.tolerance.length_scale * self.tolerance.rate_scale,
@@ -423,8 +440,12 @@ impl Integrator {
         let mut err5 = State::zeros();
         let mut err3 = State::zeros();
         for s in 0..STAGES {
-            err5 += self.stages[s] * E5[s];
-            err3 += self.stages[s] * E3[s];
+            if E5[s] != 0.0 {
+                err5 += self.stages[s] * E5[s];
+            }
+            if E3[s] != 0.0 {
+                err3 += self.stages[s] * E3[s];
+            }
         }
         let err5 = err5.component_div(&scale);
         let err3 = err3.component_div(&scale);
@@ -435,10 +456,12 @@ impl Integrator {
 
     /// The interpolant of the step just accepted; `stages[12]` must hold `f(t + h, y_new)`.
     fn dense_output(&mut self, dynamics: &WheelDynamics, t: f64, y: &State, y_new: &State, h: f64) -> DenseOutput {
-        for s in 13..16 {
-            let ys = self.stage_state(y, h, s);
-            self.stages[s] = self.evaluate(dynamics, t + C[s] * h, &ys);
-        }
+        let ys = self.stage_state::<13>(y, h);
+        self.stages[13] = self.evaluate(dynamics, t + C[13] * h, &ys);
+        let ys = self.stage_state::<14>(y, h);
+        self.stages[14] = self.evaluate(dynamics, t + C[14] * h, &ys);
+        let ys = self.stage_state::<15>(y, h);
+        self.stages[15] = self.evaluate(dynamics, t + C[15] * h, &ys);
         let dy = y_new - y;
         let mut terms = [State::zeros(); 7];
         terms[0] = dy;
@@ -495,18 +518,28 @@ impl Integrator {
                 return fail(*t, FailureReason::StepSizeUnderflow);
             }
             let (y_new, error) = self.trial_step(dynamics, *t, y, h);
-            if !(error <= 1.0) || !y_new.iter().all(|c| c.is_finite()) {
+            let t_new = if clamped { t_end } else { *t + h };
+            let state_finite = y_new.iter().all(|c| c.is_finite());
+            let within_tolerance = error <= 1.0 && state_finite;
+            // The next step starts from f(t_new, y_new): it must be finite too.
+            let accepted = within_tolerance && {
+                self.stages[12] = self.evaluate(dynamics, t_new, &y_new);
+                self.stages[12].iter().all(|c| c.is_finite())
+            };
+            if !accepted {
                 self.statistics.rejected_steps += 1;
                 previous_rejected = true;
-                let factor = if error.is_finite() { (SAFETY * error.powf(-0.125)).max(MIN_FACTOR) } else { MIN_FACTOR };
+                // rejected within tolerance: the derivative overflowed
+                let non_finite = !state_finite || within_tolerance;
+                let factor = if error.is_finite() && !non_finite { (SAFETY * shrink_factor(error)).max(MIN_FACTOR) } else { MIN_FACTOR };
                 self.proposed_step = h * factor;
-                if !y_new.iter().all(|c| c.is_finite()) && h <= 4.0 * f64::EPSILON * t.abs().max(1.0) {
+                if non_finite && h <= 4.0 * f64::EPSILON * t.abs().max(1.0) {
                     return fail(*t, FailureReason::NonFiniteState);
                 }
                 continue;
             }
             self.statistics.accepted_steps += 1;
-            let mut factor = if error == 0.0 { MAX_FACTOR } else { (SAFETY * error.powf(-0.125)).min(MAX_FACTOR) };
+            let mut factor = if error == 0.0 { MAX_FACTOR } else { (SAFETY * shrink_factor(error)).min(MAX_FACTOR) };
             if previous_rejected {
                 factor = factor.min(1.0);
             }
@@ -515,8 +548,6 @@ impl Integrator {
             if !clamped || h * factor > self.proposed_step {
                 self.proposed_step = h * factor;
             }
-            let t_new = if clamped { t_end } else { *t + h };
-            self.stages[12] = self.evaluate(dynamics, t_new, &y_new);
 
             if let Some((t_event, lost)) = self.locate_contact_change(dynamics, *t, y, &y_new, h, last_event) {
                 // Restart from a full-order step onto the event rather than from the

@@ -194,6 +194,26 @@ pub struct Derived {
 }
 
 impl Derived {
+    /// Refuses parameters whose derived values cannot be computed with: each value of the
+    /// declared ranges is physical, but a combination of extremes could overflow.
+    pub fn check(&self) -> Result<(), String> {
+        let positive = [
+            ("K_a", self.k_a),
+            ("C", self.c),
+            ("K", self.law.stiffness),
+            ("the error control's length scale", self.length_scale),
+            ("the error control's frequency scale", self.rate_scale),
+        ];
+        let non_negative = [("z_static", self.z_static), ("omega0", self.omega0)];
+        if let Some((name, value)) = positive.into_iter().find(|(_, v)| !v.is_normal() || *v < 0.0) {
+            return Err(format!("the parameters give {name} = {value:e}, which must be finite and > 0"));
+        }
+        if let Some((name, value)) = non_negative.into_iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
+            return Err(format!("the parameters give {name} = {value:e}, which must be finite and >= 0"));
+        }
+        Ok(())
+    }
+
     /// Taylor coefficients of `z^1.5` about `z*` (Eq. 22): `alpha1..alpha3`.
     pub fn taylor_coefficients(&self) -> [f64; 3] {
         let z = self.z_static;

@@ -94,32 +94,32 @@ const ON_CONTACT: &[Var] = &[Var::Rail, Var::Displacement, Var::Velocity];
 const ON_EVERYTHING: &[Var] = &[Var::Rail, Var::ExternalForce, Var::Displacement, Var::Velocity];
 
 pub const VARIABLES: &[Variable] = &[
-    Variable::parameter(Var::Mass, "m", 1200.0, "kg", "wheel(set) mass"),
-    Variable::parameter(Var::Preload, "F_preload", 1551.6, "N", "static preload towards the rail, weight included"),
-    Variable::parameter(Var::WheelModulus, "E_w", 2.0e11, "Pa", "wheel Young's modulus"),
-    Variable::parameter(Var::WheelPoisson, "nu_w", 0.28, "1", "wheel Poisson's ratio"),
-    Variable::parameter(Var::WheelDiameter, "d_w", 0.8461, "m", "wheel rolling diameter"),
-    Variable::parameter(Var::RailModulus, "E_r", 2.0e11, "Pa", "rail Young's modulus"),
-    Variable::parameter(Var::RailPoisson, "nu_r", 0.28, "1", "rail Poisson's ratio"),
-    Variable::parameter(Var::RailDiameter, "d_r", f64::INFINITY, "m", "rail diameter in the rolling direction (INF: straight rail; finite: roller rig)"),
-    Variable::parameter(Var::WheelProfileRadius, "R_w_profile", f64::INFINITY, "m", "transverse radius of the wheel profile, elliptic model (INF: flat)"),
-    Variable::parameter(Var::RailHeadRadius, "R_r_head", 0.3, "m", "transverse radius of the rail head, elliptic model"),
+    Variable::parameter(Var::Mass, "m", 1200.0, "kg", "wheel(set) mass").within(1e-3, 1e7),
+    Variable::parameter(Var::Preload, "F_preload", 1551.6, "N", "static preload towards the rail, weight included").within(0.0, 1e9),
+    Variable::parameter(Var::WheelModulus, "E_w", 2.0e11, "Pa", "wheel Young's modulus").within(1e5, 1e13),
+    Variable::parameter(Var::WheelPoisson, "nu_w", 0.28, "1", "wheel Poisson's ratio").within(-1.0, 0.5),
+    Variable::parameter(Var::WheelDiameter, "d_w", 0.8461, "m", "wheel rolling diameter").within(1e-3, 1e4),
+    Variable::parameter(Var::RailModulus, "E_r", 2.0e11, "Pa", "rail Young's modulus").within(1e5, 1e13),
+    Variable::parameter(Var::RailPoisson, "nu_r", 0.28, "1", "rail Poisson's ratio").within(-1.0, 0.5),
+    Variable::parameter(Var::RailDiameter, "d_r", f64::INFINITY, "m", "rail diameter in the rolling direction (INF: straight rail; finite: roller rig)").within(1e-3, f64::INFINITY),
+    Variable::parameter(Var::WheelProfileRadius, "R_w_profile", f64::INFINITY, "m", "transverse radius of the wheel profile, elliptic model (INF: flat)").within(1e-3, f64::INFINITY),
+    Variable::parameter(Var::RailHeadRadius, "R_r_head", 0.3, "m", "transverse radius of the rail head, elliptic model (INF: flat)").within(1e-3, f64::INFINITY),
     Variable {
         base_type: BaseType::BoundedInteger { min: 1, max: 4 },
         start: Start::Integer(1),
         unit: None,
         ..Variable::parameter(Var::StiffnessModel, "stiffness_model", 0.0, "", "contact stiffness law: 1 paper, 2 Hertz two-body circular, 3 Hertz elliptic, 4 user")
     },
-    Variable::parameter(Var::UserStiffness, "K_user", 1.0e9, "N/m1.5", "Hertz constant used by stiffness_model = 4"),
+    Variable::parameter(Var::UserStiffness, "K_user", 1.0e9, "N/m1.5", "Hertz constant used by stiffness_model = 4").within(1e3, 1e15),
     Variable {
         variability: Variability::Tunable,
-        ..Variable::parameter(Var::Damping, "c_contact", 0.0, "N.s/m", "viscous contact damping, acting only in contact")
+        ..Variable::parameter(Var::Damping, "c_contact", 0.0, "N.s/m", "viscous contact damping, acting only in contact").within(0.0, 1e9)
     },
-    Variable::parameter(Var::InitialOffset, "y_start", 0.0, "m", "initial displacement from static equilibrium, relative to r(t0)"),
-    Variable::parameter(Var::InitialVelocity, "v_start", 0.0, "m/s", "initial velocity relative to the rail"),
+    Variable::parameter(Var::InitialOffset, "y_start", 0.0, "m", "initial displacement from static equilibrium, relative to r(t0)").within(-10.0, 10.0),
+    Variable::parameter(Var::InitialVelocity, "v_start", 0.0, "m/s", "initial velocity relative to the rail").within(-100.0, 100.0),
     Variable::parameter(Var::Tolerance, "tolerance", 1.0e-8, "1", "integrator tolerance, relative to the static deflection (a tolerance from fmi2SetupExperiment overrides it)"),
-    Variable::input(Var::Rail, "r", "m", "rail surface position under the wheel, positive towards the rail (a dip is positive)"),
-    Variable::input(Var::ExternalForce, "F_ext", "N", "external force on the wheel from a coupled model, positive towards the rail"),
+    Variable::input(Var::Rail, "r", "m", "rail surface position under the wheel, positive towards the rail (a dip is positive)").within(-1e4, 1e4),
+    Variable::input(Var::ExternalForce, "F_ext", "N", "external force on the wheel from a coupled model, positive towards the rail").within(-1e9, 1e9),
     Variable::output(Var::Displacement, "x", "m", ON_X, "wheel centre displacement, positive towards the rail (continuous state)"),
     Variable {
         derivative_of: Some(Var::Displacement),

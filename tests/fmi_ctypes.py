@@ -137,8 +137,16 @@ _SIGNATURES = {
     "fmi2GetIntegerStatus": (c_int, [c_void_p, c_int, c_void_p]),
     "fmi2GetBooleanStatus": (c_int, [c_void_p, c_int, c_void_p]),
     "fmi2GetStringStatus": (c_int, [c_void_p, c_int, c_void_p]),
+    # Model Exchange
+    "fmi2EnterEventMode": (c_int, [c_void_p]),
+    "fmi2EnterContinuousTimeMode": (c_int, [c_void_p]),
+    "fmi2SetTime": (c_int, [c_void_p, c_double]),
+    "fmi2SetContinuousStates": (c_int, [c_void_p, c_void_p, c_size_t]),
+    "fmi2GetContinuousStates": (c_int, [c_void_p, c_void_p, c_size_t]),
+    "fmi2GetDerivatives": (c_int, [c_void_p, c_void_p, c_size_t]),
+    "fmi2GetEventIndicators": (c_int, [c_void_p, c_void_p, c_size_t]),
+    "fmi2GetNominalsOfContinuousStates": (c_int, [c_void_p, c_void_p, c_size_t]),
 }
-FUNCTION_NAMES = tuple(_SIGNATURES)
 
 
 def load(unzipdir: Path = UNZIPDIR) -> ctypes.CDLL:

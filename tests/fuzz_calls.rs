@@ -86,10 +86,6 @@ fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
-fn strict() -> bool {
-    std::env::var("HERTZWHEEL_FUZZ_STRICT").is_ok_and(|v| v != "0")
-}
-
 // ------------------------------------------------------------------------------------------
 // the variables, as MODEL.md section 7 and the README define them (value references by name)
 
@@ -423,20 +419,6 @@ fn allowed(f: F, iface: Iface, p: Phase) -> Allowed {
     }
 }
 
-/// Deviations already reported (ROBUSTNESS.md, each with a test in tests/robust_abi.rs):
-/// accepted here unless HERTZWHEEL_FUZZ_STRICT is set, so that the fuzzer keeps looking for new
-/// ones. Each entry: (function, interface, phase, predicate on nvr, the status the FMU gives).
-fn known_deviation(f: F, iface: Iface, p: Phase, n: usize, status: c_int) -> Option<&'static str> {
-    if strict() {
-        return None;
-    }
-    // Fixed in 084ab91 (FreeFMUstate after Fatal, directional derivatives with an empty
-    // list, SetInteger/Boolean/String with nvr = 0 in Continuous-Time Mode, a zero step
-    // proposal in a serialized state): nothing is accepted here any more.
-    let _ = (f, iface, p, n, status);
-    None
-}
-
 // ------------------------------------------------------------------------------------------
 // the model of one instance
 
@@ -465,6 +447,23 @@ impl Settings {
         Self { reals, stiffness_model: 1, derivatives }
     }
 
+    /// A step from `from` to `to` moves the inputs along their derivatives: their values
+    /// become unknown and their rates follow the second derivatives (as the FMU computes it).
+    fn follow_derivatives(&mut self, from: f64, to: f64) {
+        for name in ["r", "F_ext"] {
+            let vr = var(name).vr;
+            let (rate, acc) = self.derivatives[&vr];
+            if rate != 0.0 || acc != 0.0 {
+                self.reals.insert(vr, None);
+            }
+            self.derivatives.insert(vr, (rate + (to - from) * acc, acc));
+        }
+    }
+
+    fn absurd_derivatives(&self) -> bool {
+        self.derivatives.values().any(|&(a, b)| absurd(a) || absurd(b))
+    }
+
     fn get(&self, name: &str) -> f64 {
         self.reals[&var(name).vr].unwrap_or(0.0)
     }
@@ -472,21 +471,13 @@ impl Settings {
     /// The documented validity ranges (README "Interface" and "What a master can rely on").
     fn valid(&self) -> bool {
         let g = |n: &str| self.get(n);
-        let finite_pos = |x: f64| x.is_finite() && x > 0.0;
         let nu_ok = |x: f64| x > -1.0 && x < 0.5;
-        let mut ok = finite_pos(g("m"))
-            && g("F_preload").is_finite()
-            && g("F_preload") >= 0.0
-            && g("c_contact").is_finite()
-            && g("c_contact") >= 0.0
-            && finite_pos(g("E_w"))
-            && finite_pos(g("E_r"))
-            && nu_ok(g("nu_w"))
+        let mut ok = RANGES.iter().all(|&(name, min, max)| {
+            let v = self.reals[&var(name).vr];
+            // unknown values (inputs along their derivatives) are in range: they are not checked
+            v.is_none_or(|v| (min..=max).contains(&v))
+        }) && nu_ok(g("nu_w"))
             && nu_ok(g("nu_r"))
-            && finite_pos(g("d_w"))
-            && g("d_r") > 0.0
-            && g("y_start").is_finite()
-            && g("v_start").is_finite()
             && g("tolerance") > 0.0
             && g("tolerance") < 1.0;
         // inputs (unknown values are finite: they came from finite polynomials)
@@ -497,17 +488,35 @@ impl Settings {
             ok &= rate.is_finite() && acc.is_finite();
         }
         match self.stiffness_model {
-            3 => {
-                let (w, r) = (g("R_w_profile"), g("R_r_head"));
-                ok &= w > 0.0 && r > 0.0 && (1.0 / w + 1.0 / r) > 0.0;
-            }
-            4 => ok &= finite_pos(g("K_user")),
-            1 | 2 => {}
+            // the elliptic model needs a curved profile or rail head
+            3 => ok &= 1.0 / g("R_w_profile") + 1.0 / g("R_r_head") > 0.0,
+            1 | 2 | 4 => {}
             _ => ok = false,
         }
         ok
     }
 }
+
+/// The ranges of the README's interface table (min and max included), which the XML's min
+/// and max must state too.
+const RANGES: &[(&str, f64, f64)] = &[
+    ("m", 1e-3, 1e7),
+    ("F_preload", 0.0, 1e9),
+    ("E_w", 1e5, 1e13),
+    ("E_r", 1e5, 1e13),
+    ("nu_w", -1.0, 0.5),
+    ("nu_r", -1.0, 0.5),
+    ("d_w", 1e-3, 1e4),
+    ("d_r", 1e-3, f64::INFINITY),
+    ("R_w_profile", 1e-3, f64::INFINITY),
+    ("R_r_head", 1e-3, f64::INFINITY),
+    ("K_user", 1e3, 1e15),
+    ("c_contact", 0.0, 1e9),
+    ("y_start", -10.0, 10.0),
+    ("v_start", -100.0, 100.0),
+    ("r", -1e4, 1e4),
+    ("F_ext", -1e9, 1e9),
+];
 
 /// Magnitudes no wheel has: beyond 1e100 or (nonzero) below 1e-100.
 fn absurd(x: f64) -> bool {
@@ -515,12 +524,11 @@ fn absurd(x: f64) -> bool {
 }
 
 impl Snapshot {
-    /// Whether a parameter, input, input derivative or continuous state has an absurd
-    /// magnitude (or an unknown input value): the FMU accepts such finite values, and their
-    /// overflows are a known, reported deviation.
-    fn extreme(&self) -> bool {
-        self.settings.reals.values().any(|v| v.is_none_or(absurd))
-            || self.settings.derivatives.values().any(|&(a, b)| absurd(a) || absurd(b))
+    /// Whether a Model Exchange state or an input derivative has an absurd magnitude: the FMU
+    /// accepts such finite values as long as the contact force stays finite, and then refuses
+    /// a set that would make it overflow (README), which the model cannot predict exactly.
+    fn motion_may_overflow(&self) -> bool {
+        self.settings.absurd_derivatives()
             || self.run.as_ref().and_then(|r| r.states).is_some_and(|x| x.iter().any(|&v| absurd(v)))
     }
 }
@@ -668,6 +676,11 @@ fn plausible(name: &str) -> &'static [f64] {
 }
 
 fn real_value(d: &mut Dice, name: &str) -> f64 {
+    if let Some(&(_, min, max)) = RANGES.iter().find(|r| r.0 == name).filter(|_| d.chance(0.1)) {
+        // the ends of the declared range and their neighbours outside it
+        let ends: Vec<f64> = [min, max, min.next_down(), max.next_up()].into_iter().filter(|v| v.is_finite()).collect();
+        return d.pick(&ends);
+    }
     if d.chance(if d.clean() { 0.85 } else { 0.3 }) {
         d.pick(plausible(name))
     } else {
@@ -728,7 +741,6 @@ struct Stats {
     by_function: BTreeMap<String, [u64; 6]>,
     phases_seen: BTreeMap<String, u64>,
     either: BTreeMap<String, [u64; 2]>,
-    known: BTreeMap<&'static str, u64>,
     steps: [u64; 3], // OK, Discard, Error of legal DoSteps
     guarded: u64,
     slowest_call: (f64, String),
@@ -753,9 +765,6 @@ impl Stats {
             let e = self.either.entry(k).or_default();
             e[0] += v[0];
             e[1] += v[1];
-        }
-        for (k, v) in o.known {
-            *self.known.entry(k).or_default() += v;
         }
         for i in 0..3 {
             self.steps[i] += o.steps[i];
@@ -815,7 +824,7 @@ impl<'t> Case<'t> {
 
     /// Runs one FMI call on slot `i` (or on a NULL instance) and checks it: status allowed,
     /// logging, time. Returns the status.
-    fn checked(&mut self, i: Option<usize>, f: F, n: usize, description: String, expect: Expect, call: impl FnOnce(C) -> c_int) -> R<c_int> {
+    fn checked(&mut self, i: Option<usize>, f: F, description: String, expect: Expect, call: impl FnOnce(C) -> c_int) -> R<c_int> {
         let (c, before, phase, iface) = match i {
             Some(i) => {
                 let s = self.slot(i);
@@ -859,16 +868,7 @@ impl<'t> Case<'t> {
             return Err(format!("{description} on {where_} took {elapsed:.1?} (limit {CALL_TIME_LIMIT:?})"));
         }
         // the status
-        let mut acceptable = expect.allows(status);
-        if !acceptable {
-            if let (Some(p), Some(iface)) = (phase, iface) {
-                if let Some(known) = known_deviation(f, iface, p, n, status) {
-                    *self.stats.known.entry(known).or_default() += 1;
-                    acceptable = true;
-                }
-            }
-        }
-        if !acceptable {
+        if !expect.allows(status) {
             let log = i.map(|i| self.slot(i).book.since(before)).unwrap_or_default();
             return Err(format!(
                 "{description} on {where_} returned {}, the model allows {}; log of the call: {:?}",
@@ -970,7 +970,7 @@ impl<'t> Case<'t> {
         let vrs: Vec<u32> = expected.reals.keys().copied().collect();
         let mut out = vec![f64::NAN; vrs.len()];
         let f = self.fmu.f;
-        let st = self.checked(Some(i), F::GetReal, vrs.len(), "probe: GetReal(settable reals)".into(), Expect::OK, |c| unsafe {
+        let st = self.checked(Some(i), F::GetReal, "probe: GetReal(settable reals)".into(), Expect::OK, |c| unsafe {
             (f.fmi2GetReal)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
         })?;
         debug_assert_eq!(st, OK);
@@ -983,7 +983,7 @@ impl<'t> Case<'t> {
         }
         let mut model = -1;
         let mvr = var("stiffness_model").vr;
-        self.checked(Some(i), F::GetInteger, 1, "probe: GetInteger(stiffness_model)".into(), Expect::OK, |c| unsafe {
+        self.checked(Some(i), F::GetInteger, "probe: GetInteger(stiffness_model)".into(), Expect::OK, |c| unsafe {
             (f.fmi2GetInteger)(c, &mvr, 1, &mut model)
         })?;
         if model != expected.stiffness_model {
@@ -992,7 +992,7 @@ impl<'t> Case<'t> {
         // Accepted parameters must give finite calculated parameters.
         let calculated = vrs_where(|v| v.cau == Cau::Calculated);
         let mut values = vec![f64::NAN; calculated.len()];
-        self.checked(Some(i), F::GetReal, calculated.len(), "probe: GetReal(calculated parameters)".into(), Expect::OK, |c| unsafe {
+        self.checked(Some(i), F::GetReal, "probe: GetReal(calculated parameters)".into(), Expect::OK, |c| unsafe {
             (f.fmi2GetReal)(c, calculated.as_ptr(), calculated.len(), values.as_mut_ptr())
         })?;
         if let Some(k) = values.iter().position(|v| !v.is_finite()) {
@@ -1003,23 +1003,8 @@ impl<'t> Case<'t> {
                 values[k],
                 expected.stiffness_model
             );
-            self.known_overflow(i, "parameters accepted whose calculated parameters are not finite", what)?;
-        }
-        Ok(())
-    }
-
-    /// A non-finite result of finite but absurd values: known and reported (ROBUSTNESS.md,
-    /// tests/robust_numerics.rs) unless strict; the instance is then reset so that the case
-    /// goes on exploring instead of tripping over the same NaNs. Anything else is a failure.
-    fn known_overflow(&mut self, i: usize, key: &'static str, what: String) -> R {
-        if strict() || !self.slot(i).m.extreme() {
             return Err(what);
         }
-        *self.stats.known.entry(key).or_default() += 1;
-        let fx = self.fmu.f;
-        let st = self.checked(Some(i), F::Reset, 0, "repair: Reset".into(), Expect::OK, |c| unsafe { (fx.fmi2Reset)(c) })?;
-        debug_assert_eq!(st, OK);
-        self.slot_mut(i).m = Snapshot::fresh();
         Ok(())
     }
 
@@ -1028,15 +1013,15 @@ impl<'t> Case<'t> {
         let f = self.fmu.f;
         let vrs: Vec<u32> = OUTPUTS.iter().map(|n| vr(n)).collect();
         let mut out = vec![f64::NAN; vrs.len()];
-        self.checked(Some(i), F::GetReal, vrs.len(), "probe: GetReal(outputs)".into(), Expect::OK, |c| unsafe {
+        self.checked(Some(i), F::GetReal, "probe: GetReal(outputs)".into(), Expect::OK, |c| unsafe {
             (f.fmi2GetReal)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
         })?;
         if let Some(k) = out.iter().position(|v| !v.is_finite()) {
             let what = format!("after a successful fmi2DoStep, output {} = {} is not finite (all: {out:?})", OUTPUTS[k], out[k]);
-            return self.known_overflow(i, "a successful DoStep leaves non-finite outputs (absurd finite inputs or parameters)", what);
+            return Err(what);
         }
         let mut t = f64::NAN;
-        self.checked(Some(i), F::GetRealStatus, 1, "probe: GetRealStatus(fmi2LastSuccessfulTime)".into(), Expect::OK, |c| unsafe {
+        self.checked(Some(i), F::GetRealStatus, "probe: GetRealStatus(fmi2LastSuccessfulTime)".into(), Expect::OK, |c| unsafe {
             (f.fmi2GetRealStatus)(c, LAST_SUCCESSFUL_TIME, &mut t)
         })?;
         if t.to_bits() != end.to_bits() {
@@ -1253,7 +1238,7 @@ impl<'t> Case<'t> {
         let n = if d.chance(0.5) { 0 } else { 1 };
         let desc = format!("{f:?}(NULL instance, n={n})");
         let f_ = fmu.f;
-        self.checked(None, f, n, desc, Expect::ERROR, |c| unsafe {
+        self.checked(None, f, desc, Expect::ERROR, |c| unsafe {
             match f {
                 F::SetDebugLogging => (f_.fmi2SetDebugLogging)(c, 1, 0, std::ptr::null()),
                 F::SetupExperiment => (f_.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0),
@@ -1338,7 +1323,7 @@ impl<'t> Case<'t> {
                 let legal = if valid { Expect::OK } else { Expect::ERROR };
                 let expect = self.gate(i, f, legal);
                 let desc = format!("SetDebugLogging(on={on}, n={n}, {}{:?})", if null_array { "NULL array " } else { "" }, names);
-                let st = self.checked(Some(i), f, n, desc, expect, |c| unsafe {
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                     (fx.fmi2SetDebugLogging)(c, on as c_int, n, if null_array { std::ptr::null() } else { ptrs.as_ptr() })
                 })?;
                 if st == OK {
@@ -1374,7 +1359,7 @@ impl<'t> Case<'t> {
                 let ok = start.is_finite() && (!stop_defined || stop >= start) && (!tol_defined || (tol > 0.0 && tol < 1.0));
                 let expect = self.gate(i, f, if ok { Expect::OK } else { Expect::ERROR });
                 let desc = format!("SetupExperiment(tol={}, start={start:e}, stop={})", if tol_defined { format!("{tol:e}") } else { "-".into() }, if stop_defined { format!("{stop:e}") } else { "-".into() });
-                let st = self.checked(Some(i), f, 0, desc, expect, |c| unsafe { (fx.fmi2SetupExperiment)(c, tol_defined as c_int, tol, start, stop_defined as c_int, stop) })?;
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe { (fx.fmi2SetupExperiment)(c, tol_defined as c_int, tol, start, stop_defined as c_int, stop) })?;
                 if st == OK {
                     self.slot_mut(i).m.experiment = Experiment { start, stop: stop_defined.then_some(stop), tolerance: tol_defined.then_some(tol) };
                 }
@@ -1382,7 +1367,7 @@ impl<'t> Case<'t> {
             }
             F::EnterInitializationMode => {
                 let expect = self.gate(i, f, Expect::OK);
-                let st = self.checked(Some(i), f, 0, "EnterInitializationMode".into(), expect, |c| unsafe { (fx.fmi2EnterInitializationMode)(c) })?;
+                let st = self.checked(Some(i), f, "EnterInitializationMode".into(), expect, |c| unsafe { (fx.fmi2EnterInitializationMode)(c) })?;
                 if st == OK {
                     self.slot_mut(i).m.phase = Initialization;
                 }
@@ -1391,7 +1376,7 @@ impl<'t> Case<'t> {
             }
             F::ExitInitializationMode => {
                 let expect = self.gate(i, f, Expect::OK);
-                let st = self.checked(Some(i), f, 0, "ExitInitializationMode".into(), expect, |c| unsafe { (fx.fmi2ExitInitializationMode)(c) })?;
+                let st = self.checked(Some(i), f, "ExitInitializationMode".into(), expect, |c| unsafe { (fx.fmi2ExitInitializationMode)(c) })?;
                 if st == OK {
                     let s = self.slot_mut(i);
                     s.m.run = Some(Run { time: s.m.experiment.start, terminated_early: false, states: None });
@@ -1401,7 +1386,7 @@ impl<'t> Case<'t> {
             }
             F::Terminate => {
                 let expect = self.gate(i, f, Expect::OK);
-                let st = self.checked(Some(i), f, 0, "Terminate".into(), expect, |c| unsafe { (fx.fmi2Terminate)(c) })?;
+                let st = self.checked(Some(i), f, "Terminate".into(), expect, |c| unsafe { (fx.fmi2Terminate)(c) })?;
                 if st == OK {
                     self.slot_mut(i).m.phase = Terminated;
                 }
@@ -1409,7 +1394,7 @@ impl<'t> Case<'t> {
             }
             F::Reset => {
                 let expect = self.gate(i, f, Expect::OK);
-                let st = self.checked(Some(i), f, 0, "Reset".into(), expect, |c| unsafe { (fx.fmi2Reset)(c) })?;
+                let st = self.checked(Some(i), f, "Reset".into(), expect, |c| unsafe { (fx.fmi2Reset)(c) })?;
                 if st == OK {
                     self.slot_mut(i).m = Snapshot::fresh();
                 }
@@ -1425,7 +1410,7 @@ impl<'t> Case<'t> {
                 let before = ptr;
                 let expect = self.gate(i, f, if null_arg { Expect::ERROR } else { Expect::OK });
                 let desc = format!("GetFMUstate(handle {k}{})", if null_arg { ", NULL" } else if before.is_null() { ", new" } else { ", reuse" });
-                let st = self.checked(Some(i), f, 0, desc, expect, |c| unsafe {
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                     (fx.fmi2GetFMUstate)(c, if null_arg { std::ptr::null_mut() } else { &mut ptr })
                 })?;
                 if st == OK {
@@ -1453,7 +1438,7 @@ impl<'t> Case<'t> {
                     (Some(s), Some(hi)) => format!(" from {hi:?} {:?}", s.phase),
                     _ => String::new(),
                 });
-                let st = self.checked(Some(i), f, 0, desc, expect, |c| unsafe { (fx.fmi2SetFMUstate)(c, ptr) })?;
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe { (fx.fmi2SetFMUstate)(c, ptr) })?;
                 if st == OK {
                     self.slot_mut(i).m = snap.unwrap();
                 }
@@ -1466,7 +1451,7 @@ impl<'t> Case<'t> {
                 let mut ptr = self.slot(i).handles[k].as_ref().map_or(std::ptr::null_mut(), |h| h.ptr);
                 let expect = self.gate(i, f, if null_arg { Expect::ERROR } else { Expect::OK });
                 let desc = format!("FreeFMUstate(handle {k}{})", if null_arg { ", NULL" } else if ptr.is_null() { " = NULL" } else { "" });
-                let st = self.checked(Some(i), f, 0, desc, expect, |c| unsafe {
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                     (fx.fmi2FreeFMUstate)(c, if null_arg { std::ptr::null_mut() } else { &mut ptr })
                 })?;
                 if st == OK {
@@ -1486,7 +1471,7 @@ impl<'t> Case<'t> {
                 let mut size = 0usize;
                 let null_size = null(d);
                 let size_expect = self.gate(i, F::SerializedFMUstateSize, if snap.is_some() && !null_size { Expect::OK } else { Expect::ERROR });
-                let st = self.checked(Some(i), F::SerializedFMUstateSize, 0, format!("SerializedFMUstateSize(handle {k}{})", if null_size { ", NULL size" } else { "" }), size_expect, |c| unsafe {
+                let st = self.checked(Some(i), F::SerializedFMUstateSize, format!("SerializedFMUstateSize(handle {k}{})", if null_size { ", NULL size" } else { "" }), size_expect, |c| unsafe {
                     (fx.fmi2SerializedFMUstateSize)(c, ptr, if null_size { std::ptr::null_mut() } else { &mut size })
                 })?;
                 self.after(i, st);
@@ -1498,7 +1483,7 @@ impl<'t> Case<'t> {
                     let legal = if wrong == 0 && !null_bytes { Expect::OK } else { Expect::ERROR };
                     let expect = self.gate(i, f, legal);
                     let desc = format!("SerializeFMUstate(handle {k}, size={n} of {size}{})", if null_bytes { ", NULL bytes" } else { "" });
-                    let st = self.checked(Some(i), f, n, desc, expect, |c| unsafe {
+                    let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                         (fx.fmi2SerializeFMUstate)(c, ptr, if null_bytes { std::ptr::null_mut() } else { bytes.as_mut_ptr() as *mut c_char }, n)
                     })?;
                     if st == OK {
@@ -1542,16 +1527,9 @@ impl<'t> Case<'t> {
                 }
                 let mut ptr = self.slot(i).handles[k].as_ref().map_or(std::ptr::null_mut(), |h| h.ptr);
                 let before = ptr;
-                let mut expect = self.gate(i, f, if intact { Expect::OK } else { Expect::ERROR });
-                // Open (ROBUSTNESS.md, bug 4b): the state of an instance with absurd accepted
-                // values (e.g. F_preload = 5e-324: a zero length scale) serializes but does
-                // not deserialize.
-                let absurd_blob = intact && !strict() && blob.is_some_and(|b| self.blobs[b].snap.extreme());
-                if absurd_blob {
-                    expect = expect.or(Expect::ERROR);
-                }
+                let expect = self.gate(i, f, if intact { Expect::OK } else { Expect::ERROR });
                 let desc = format!("DeSerializeFMUstate({} bytes{}, {mutation}, into handle {k}{})", bytes.len(), blob.map(|b| format!(" of blob {b}")).unwrap_or_default(), if before.is_null() { " (new)" } else { " (reuse)" });
-                let st = self.checked(Some(i), f, bytes.len(), desc, expect, |c| unsafe {
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                     (fx.fmi2DeSerializeFMUstate)(
                         c,
                         if mutation == "NULL bytes" { std::ptr::null() } else { bytes.as_ptr() as *const c_char },
@@ -1559,9 +1537,6 @@ impl<'t> Case<'t> {
                         if mutation == "NULL state" { std::ptr::null_mut() } else { &mut ptr },
                     )
                 })?;
-                if st == ERROR && absurd_blob && self.gate(i, f, Expect::OK).allows(OK) {
-                    *self.stats.known.entry("DeSerialize refuses a serialized state of an instance with absurd accepted values").or_default() += 1;
-                }
                 if st == OK {
                     if ptr.is_null() || (!before.is_null() && ptr != before) {
                         return Err(format!("fmi2DeSerializeFMUstate gave {ptr:?} for {before:?}"));
@@ -1590,7 +1565,7 @@ impl<'t> Case<'t> {
                 let expect = self.gate(i, f, legal);
                 let mut sens = vec![f64::NAN; nu.max(1)];
                 let desc = format!("GetDirectionalDerivative(unknowns={unknown:?}, knowns={known:?}, seed={seed:?}, NULLs={nulls:?})");
-                let st = self.checked(Some(i), f, nu, desc, expect, |c| unsafe {
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                     (fx.fmi2GetDirectionalDerivative)(
                         c,
                         if nulls[0] { std::ptr::null() } else { unknown.as_ptr() },
@@ -1629,6 +1604,8 @@ impl<'t> Case<'t> {
                 }
                 let legal = if !structural || null_bad {
                     Expect::ERROR
+                } else if values_ok && (candidate.absurd_derivatives() || self.slot(i).m.motion_may_overflow()) {
+                    Expect::OK.or(Expect::DISCARD)
                 } else if values_ok {
                     Expect::OK
                 } else {
@@ -1636,7 +1613,7 @@ impl<'t> Case<'t> {
                 };
                 let expect = self.gate(i, f, legal);
                 let desc = format!("SetRealInputDerivatives(vr={vrs:?}, order={orders:?}, value={values:?}, NULLs={nulls:?})");
-                let st = self.checked(Some(i), f, n, desc, expect, |c| unsafe {
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                     (fx.fmi2SetRealInputDerivatives)(
                         c,
                         if nulls[0] { std::ptr::null() } else { vrs.as_ptr() },
@@ -1661,7 +1638,7 @@ impl<'t> Case<'t> {
                 let expect = self.gate(i, f, legal);
                 let mut out = vec![f64::NAN; n.max(1)];
                 let desc = format!("GetRealOutputDerivatives(vr={vrs:?}, order={orders:?}, NULLs={nulls:?})");
-                let st = self.checked(Some(i), f, n, desc, expect, |c| unsafe {
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                     (fx.fmi2GetRealOutputDerivatives)(
                         c,
                         if nulls[0] { std::ptr::null() } else { vrs.as_ptr() },
@@ -1674,7 +1651,7 @@ impl<'t> Case<'t> {
             }
             F::DoStep => self.do_step(i, d)?,
             F::CancelStep => {
-                let st = self.checked(Some(i), f, 0, "CancelStep".into(), Expect::ERROR, |c| unsafe { (fx.fmi2CancelStep)(c) })?;
+                let st = self.checked(Some(i), f, "CancelStep".into(), Expect::ERROR, |c| unsafe { (fx.fmi2CancelStep)(c) })?;
                 self.after(i, st);
             }
             F::GetStatus | F::GetRealStatus | F::GetIntegerStatus | F::GetBooleanStatus | F::GetStringStatus => {
@@ -1697,7 +1674,7 @@ impl<'t> Case<'t> {
                 let mut b: c_int = -7;
                 let mut s: *const c_char = std::ptr::null();
                 let desc = format!("{f:?}(kind={kind}{})", if null_arg { ", NULL" } else { "" });
-                let st = self.checked(Some(i), f, 0, desc, expect, |c| unsafe {
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                     match (f, null_arg) {
                         (F::GetStatus, false) => (fx.fmi2GetStatus)(c, kind, &mut b),
                         (F::GetStatus, true) => (fx.fmi2GetStatus)(c, kind, std::ptr::null_mut()),
@@ -1724,7 +1701,7 @@ impl<'t> Case<'t> {
             }
             F::EnterEventMode | F::EnterContinuousTimeMode => {
                 let expect = self.gate(i, f, Expect::OK);
-                let st = self.checked(Some(i), f, 0, format!("{f:?}"), expect, |c| unsafe {
+                let st = self.checked(Some(i), f, format!("{f:?}"), expect, |c| unsafe {
                     if f == F::EnterEventMode {
                         (fx.fmi2EnterEventMode)(c)
                     } else {
@@ -1740,7 +1717,7 @@ impl<'t> Case<'t> {
                 let null_arg = null(d);
                 let expect = self.gate(i, f, if null_arg { Expect::ERROR } else { Expect::OK });
                 let mut info = EventInfo { new_discrete_states_needed: 7, terminate_simulation: 7, nominals_of_continuous_states_changed: 7, values_of_continuous_states_changed: 7, next_event_time_defined: 7, next_event_time: f64::NAN };
-                let st = self.checked(Some(i), f, 0, format!("NewDiscreteStates({})", if null_arg { "NULL" } else { "&info" }), expect, |c| unsafe {
+                let st = self.checked(Some(i), f, format!("NewDiscreteStates({})", if null_arg { "NULL" } else { "&info" }), expect, |c| unsafe {
                     (fx.fmi2NewDiscreteStates)(c, if null_arg { std::ptr::null_mut() } else { &mut info })
                 })?;
                 if st == OK {
@@ -1755,7 +1732,7 @@ impl<'t> Case<'t> {
                 let nulls = [null(d), null(d)];
                 let expect = self.gate(i, f, if nulls[0] || nulls[1] { Expect::ERROR } else { Expect::OK });
                 let (mut e, mut t) = (7, 7);
-                let st = self.checked(Some(i), f, 0, format!("CompletedIntegratorStep(NULLs={nulls:?})"), expect, |c| unsafe {
+                let st = self.checked(Some(i), f, format!("CompletedIntegratorStep(NULLs={nulls:?})"), expect, |c| unsafe {
                     (fx.fmi2CompletedIntegratorStep)(c, 1, if nulls[0] { std::ptr::null_mut() } else { &mut e }, if nulls[1] { std::ptr::null_mut() } else { &mut t })
                 })?;
                 if st == OK && (e != 0 || t != 0) {
@@ -1766,7 +1743,7 @@ impl<'t> Case<'t> {
             F::SetTime => {
                 let t = d.weighted(&[(0.0, 3), (1e-3, 3), (1.0, 2), (-1.0, 1), (f64::NAN, 1), (f64::INFINITY, 1), (1e300, 1)]);
                 let expect = self.gate(i, f, if t.is_finite() { Expect::OK } else { Expect::ERROR });
-                let st = self.checked(Some(i), f, 0, format!("SetTime({t:e})"), expect, |c| unsafe { (fx.fmi2SetTime)(c, t) })?;
+                let st = self.checked(Some(i), f, format!("SetTime({t:e})"), expect, |c| unsafe { (fx.fmi2SetTime)(c, t) })?;
                 if st == OK {
                     if let Some(run) = self.slot_mut(i).m.run.as_mut() {
                         run.time = t;
@@ -1782,14 +1759,17 @@ impl<'t> Case<'t> {
                     .collect();
                 let legal = if null_arg && nx > 0 || nx != 2 {
                     Expect::ERROR
-                } else if x.iter().all(|v| v.is_finite()) {
+                } else if x.iter().all(|v| v.is_finite() && !absurd(*v)) {
                     Expect::OK
+                } else if x.iter().all(|v| v.is_finite()) {
+                    // refused if the contact force would overflow (README)
+                    Expect::OK.or(Expect::DISCARD)
                 } else {
                     Expect::DISCARD // ME allows Discard here
                 };
                 let expect = self.gate(i, f, legal);
                 let desc = format!("SetContinuousStates({}{x:?}, nx={nx})", if null_arg { "NULL " } else { "" });
-                let st = self.checked(Some(i), f, nx, desc, expect, |c| unsafe { (fx.fmi2SetContinuousStates)(c, if null_arg { std::ptr::null() } else { x.as_ptr() }, nx) })?;
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe { (fx.fmi2SetContinuousStates)(c, if null_arg { std::ptr::null() } else { x.as_ptr() }, nx) })?;
                 self.record_either(i, f, phase, st);
                 if st == OK {
                     if let Some(run) = self.slot_mut(i).m.run.as_mut() {
@@ -1806,7 +1786,7 @@ impl<'t> Case<'t> {
                 let expect = self.gate(i, f, legal);
                 let mut out = vec![f64::NAN; n.max(1)];
                 let desc = format!("{f:?}({}n={n})", if null_arg { "NULL, " } else { "" });
-                let st = self.checked(Some(i), f, n, desc, expect, |c| unsafe {
+                let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
                     let p = if null_arg { std::ptr::null_mut() } else { out.as_mut_ptr() };
                     match f {
                         F::GetDerivatives => (fx.fmi2GetDerivatives)(c, p, n),
@@ -1836,13 +1816,11 @@ impl<'t> Case<'t> {
                         }
                         (F::GetNominalsOfContinuousStates, _) if !out[..2].iter().all(|v| v.is_finite() && *v > 0.0) => {
                             let what = format!("nominals {:?} must be finite and positive", &out[..2]);
-                            self.after(i, st);
-                            return self.known_overflow(i, "nominals not finite and positive (absurd parameters)", what);
+                            return Err(what);
                         }
                         (F::GetDerivatives | F::GetEventIndicators, _) if !out[..n].iter().all(|v| v.is_finite()) => {
                             let what = format!("{f:?} returned OK with {:?}", &out[..n]);
-                            self.after(i, st);
-                            return self.known_overflow(i, "ME evaluations return OK with non-finite values (absurd states, inputs or parameters)", what);
+                            return Err(what);
                         }
                         _ => {}
                     }
@@ -1874,7 +1852,7 @@ impl<'t> Case<'t> {
         let mut strs: Vec<*const c_char> = vec![std::ptr::null(); n.max(1)];
         let desc = format!("{f:?}(vr={vrs:?}{})", if nulls.iter().any(|&b| b) { format!(", NULLs={nulls:?}") } else { String::new() });
         let vp = if nulls[0] { std::ptr::null() } else { vrs.as_ptr() };
-        let st = self.checked(Some(i), f, n, desc, expect, |c| unsafe {
+        let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
             match f {
                 F::GetReal => (fx.fmi2GetReal)(c, vp, n, if nulls[1] { std::ptr::null_mut() } else { reals.as_mut_ptr() }),
                 F::GetInteger => (fx.fmi2GetInteger)(c, vp, n, if nulls[1] { std::ptr::null_mut() } else { ints.as_mut_ptr() }),
@@ -1973,7 +1951,7 @@ impl<'t> Case<'t> {
         let duplicates = sorted.len() != vrs.len();
         let legal = if null_bad || !structural {
             Expect::ERROR
-        } else if values_ok && duplicates {
+        } else if values_ok && (duplicates || self.slot(i).m.motion_may_overflow()) {
             Expect::OK.or(Expect::DISCARD)
         } else if values_ok {
             Expect::OK
@@ -1989,7 +1967,7 @@ impl<'t> Case<'t> {
         };
         let desc = format!("{f:?}(vr={vrs:?} {shown}{})", if nulls.iter().any(|&b| b) { format!(", NULLs={nulls:?}") } else { String::new() });
         let vp = if nulls[0] { std::ptr::null() } else { vrs.as_ptr() };
-        let st = self.checked(Some(i), f, n, desc, expect, |c| unsafe {
+        let st = self.checked(Some(i), f, desc, expect, |c| unsafe {
             match f {
                 F::SetReal => (fx.fmi2SetReal)(c, vp, n, if nulls[1] { std::ptr::null() } else { reals.as_ptr() }),
                 F::SetInteger => (fx.fmi2SetInteger)(c, vp, n, if nulls[1] { std::ptr::null() } else { ints.as_ptr() }),
@@ -2035,12 +2013,6 @@ impl<'t> Case<'t> {
             if rate.is_finite() && rate > 0.0 && h * rate > limit {
                 h = limit / rate;
                 self.stats.guarded += 1;
-            } else if !rate.is_finite() && !strict() {
-                // Non-finite scales make the FMU spin through its whole step budget
-                // (ROBUSTNESS.md); the parameter probe normally resets such instances first.
-                self.stats.guarded += 1;
-                self.note(|| format!("guard: DoStep skipped, frequency scale {rate}"));
-                return Ok(());
             }
         }
         let no_prior = d.chance(0.5) as c_int;
@@ -2059,7 +2031,7 @@ impl<'t> Case<'t> {
         };
         let expect = self.gate(i, F::DoStep, legal);
         let desc = format!("DoStep(tc={tc:e} [{jitter}], h={h:e}, noSetPrior={no_prior})");
-        let st = self.checked(Some(i), F::DoStep, 0, desc, expect, |c| unsafe { (fx.fmi2DoStep)(c, tc, h, no_prior) })?;
+        let st = self.checked(Some(i), F::DoStep, desc, expect, |c| unsafe { (fx.fmi2DoStep)(c, tc, h, no_prior) })?;
         let legal_step = allowed(F::DoStep, self.slot(i).iface, m.phase) == Allowed::Yes && time_ok && step_ok;
         if legal_step {
             self.stats.steps[match st {
@@ -2073,27 +2045,20 @@ impl<'t> Case<'t> {
                 let s = self.slot_mut(i);
                 let run = s.m.run.as_mut().unwrap();
                 run.time = end;
-                // inputs that follow their derivatives have moved
-                for name in ["r", "F_ext"] {
-                    let vr_ = var(name).vr;
-                    let (rate, acc) = s.m.settings.derivatives[&vr_];
-                    if rate != 0.0 || acc != 0.0 {
-                        s.m.settings.reals.insert(vr_, None);
-                    }
-                }
+                s.m.settings.follow_derivatives(tc, end);
                 self.probe_after_step(i, end)?;
             }
             DISCARD => {
                 // D5: a partial step reports where it stopped and that the slave is done.
                 let mut lst = f64::NAN;
-                self.checked(Some(i), F::GetRealStatus, 0, "probe: GetRealStatus(fmi2LastSuccessfulTime)".into(), Expect::OK, |c| unsafe {
+                self.checked(Some(i), F::GetRealStatus, "probe: GetRealStatus(fmi2LastSuccessfulTime)".into(), Expect::OK, |c| unsafe {
                     (fx.fmi2GetRealStatus)(c, LAST_SUCCESSFUL_TIME, &mut lst)
                 })?;
                 if !(lst > tc && lst <= end) {
                     return Err(format!("after a Discard from {tc:e} to {end:e}, fmi2LastSuccessfulTime = {lst:e}"));
                 }
                 let mut term = -1;
-                self.checked(Some(i), F::GetBooleanStatus, 0, "probe: GetBooleanStatus(fmi2Terminated)".into(), Expect::OK, |c| unsafe {
+                self.checked(Some(i), F::GetBooleanStatus, "probe: GetBooleanStatus(fmi2Terminated)".into(), Expect::OK, |c| unsafe {
                     (fx.fmi2GetBooleanStatus)(c, TERMINATED, &mut term)
                 })?;
                 if term != 1 {
@@ -2104,13 +2069,7 @@ impl<'t> Case<'t> {
                 let run = s.m.run.as_mut().unwrap();
                 run.time = lst;
                 run.terminated_early = true;
-                for name in ["r", "F_ext"] {
-                    let vr_ = var(name).vr;
-                    let (rate, acc) = s.m.settings.derivatives[&vr_];
-                    if rate != 0.0 || acc != 0.0 {
-                        s.m.settings.reals.insert(vr_, None);
-                    }
-                }
+                s.m.settings.follow_derivatives(tc, lst);
             }
             _ => {}
         }
@@ -2124,7 +2083,7 @@ impl<'t> Case<'t> {
         let fx = self.fmu.f;
         let k_vr = var("K").vr;
         let mut k = f64::NAN;
-        self.checked(Some(i), F::GetReal, 1, "probe: GetReal(K)".into(), Expect::OK, |c| unsafe { (fx.fmi2GetReal)(c, &k_vr, 1, &mut k) })?;
+        self.checked(Some(i), F::GetReal, "probe: GetReal(K)".into(), Expect::OK, |c| unsafe { (fx.fmi2GetReal)(c, &k_vr, 1, &mut k) })?;
         let s = &self.slot(i).m.settings;
         let (m, f) = (s.get("m"), s.get("F_preload"));
         let f_ref = if f > 0.0 { f } else { m * 9.80665 };
@@ -2232,9 +2191,6 @@ fn random_call_sequences_follow_the_fmi_state_machines() {
     }
     for (k, v) in &stats.either {
         println!("fuzz: ambiguous cell {k}: OK {} Error {}", v[0], v[1]);
-    }
-    for (k, v) in &stats.known {
-        println!("fuzz: known deviation seen {v} times: {k}");
     }
     if let Err(TestError::Fail(reason, seeds)) = outcome {
         let mut trace = Vec::new();

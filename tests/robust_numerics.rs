@@ -302,10 +302,96 @@ fn a_single_step_returns_within_ten_seconds_whatever_the_parameters() {
         if started.elapsed() > limit {
             child.kill().unwrap();
             child.wait().unwrap();
-            panic!("fmi2DoStep(0, 1e-3) with E_w = 1e100 did not return within {limit:?} (it runs ~16 min through a 1e9-step budget)");
+            panic!("fmi2DoStep(0, 1e-3) of the stiffest accepted wheel did not return within {limit:?}");
         }
         std::thread::sleep(Duration::from_millis(50));
     }
+}
+
+/// The declared ranges (the XML's min and max, enforced by SetReal) must leave no combination
+/// whose derived values or contact force overflow: every corner of the parameter box, for
+/// every stiffness model, and random log-spaced points inside it.
+#[test]
+fn every_combination_of_declared_parameter_ranges_gives_usable_derived_values() {
+    use hertzwheel::model::WheelRail;
+    use hertzwheel::stiffness::StiffnessModel;
+    use hertzwheel::variables::{Var, VARIABLES};
+    let range = |var: Var| VARIABLES.iter().find(|v| v.var == var).unwrap().range;
+    // Poisson's ratio is open at both ends; the others are closed.
+    let ends = |var: Var| {
+        let r = range(var);
+        match var {
+            Var::WheelPoisson | Var::RailPoisson => [r.min + 1e-12, r.max - 1e-12],
+            _ => [r.min, r.max],
+        }
+    };
+    let vars = [
+        Var::Mass,
+        Var::Preload,
+        Var::WheelModulus,
+        Var::WheelPoisson,
+        Var::WheelDiameter,
+        Var::RailModulus,
+        Var::RailPoisson,
+        Var::RailDiameter,
+        Var::WheelProfileRadius,
+        Var::RailHeadRadius,
+        Var::UserStiffness,
+    ];
+    let wheel_of = |values: &[f64], model: StiffnessModel| {
+        let mut w = WheelRail { stiffness_model: model, ..WheelRail::paper() };
+        let g = &mut w.geometry;
+        [w.mass, w.preload, g.wheel.youngs_modulus, g.wheel.poisson_ratio, g.wheel_diameter] = values[..5].try_into().unwrap();
+        [g.rail.youngs_modulus, g.rail.poisson_ratio, g.rail_diameter, g.wheel_profile_radius, g.rail_head_radius] = values[5..10].try_into().unwrap();
+        w.user_stiffness = values[10];
+        w
+    };
+    // The largest deflection in range: the rail's full span plus the start offset.
+    let deepest = 2.0 * range(Var::Rail).max + range(Var::InitialOffset).max;
+    let mut checked = 0;
+    let mut check = |values: &[f64]| {
+        for model in [StiffnessModel::Paper, StiffnessModel::TwoBodyCircular, StiffnessModel::Elliptic, StiffnessModel::User] {
+            let wheel = wheel_of(values, model);
+            if wheel.validate().is_err() {
+                continue; // e.g. a flat wheel profile on a flat rail head: refused by name
+            }
+            let derived = wheel.derive();
+            let extreme_force = derived.law.force(deepest, range(Var::InitialVelocity).max) + range(Var::ExternalForce).max + wheel.preload;
+            let fine = derived.check().is_ok() && (extreme_force / wheel.mass).is_finite();
+            assert!(fine, "{model:?} {values:?}: {derived:?}, {:?}, extreme force {extreme_force:e}", derived.check());
+            checked += 1;
+        }
+    };
+    for corner in 0..1_u32 << vars.len() {
+        let values: Vec<f64> = vars.iter().enumerate().map(|(k, &v)| ends(v)[(corner >> k & 1) as usize]).collect();
+        check(&values);
+    }
+    let mut seed = 0x7a11_u64;
+    let mut uniform = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..20_000 {
+        let values: Vec<f64> = vars
+            .iter()
+            .map(|&v| {
+                let [lo, hi] = ends(v);
+                let u = uniform();
+                match v {
+                    Var::WheelPoisson | Var::RailPoisson => lo + u * (hi - lo),
+                    // log-spaced, with an infinite end standing for flat and a zero end for none
+                    _ if hi.is_infinite() && u > 0.9 => hi,
+                    _ if lo == 0.0 && u < 0.1 => 0.0,
+                    _ => {
+                        let (lo, hi) = (lo.max(1e-3), if hi.is_finite() { hi } else { 1e6 });
+                        (lo.ln() + u * (hi.ln() - lo.ln())).exp()
+                    }
+                }
+            })
+            .collect();
+        check(&values);
+    }
+    println!("{checked} valid parameter combinations checked");
 }
 
 /// Finite but absurd parameters are accepted (SetReal: OK) while what they imply overflows:
@@ -313,7 +399,6 @@ fn a_single_step_returns_within_ten_seconds_whatever_the_parameters() {
 /// Expected (README: "non-physical parameter returns fmi2Discard and changes nothing"): either
 /// Discard, or finite results.
 #[test]
-#[ignore = "open bug 6 in ROBUSTNESS.md: finite but absurd values (r = -1e300, ME x = 1e300, ...) still overflow; not counted as passing"]
 fn accepted_parameters_and_inputs_give_finite_results() {
     let fmu = Fmu::packaged();
     let mut offending = Vec::new();

@@ -525,7 +525,7 @@ def test_R2_non_physical_parameters_are_discarded_nothing_applied(slave, state):
 def test_R2_message_format_for_bad_mass(slave):
     s = bring(slave, "initialization")
     assert s.set_real({"m": -1.0}) == fc.DISCARD
-    assert [r.message for r in s.last_logs] == ["fmi2SetReal: m = -1 is not allowed: must be finite and > 0"]
+    assert [r.message for r in s.last_logs] == ["fmi2SetReal: m = -1 is not allowed: must lie in [0.001, 1e7] kg"]
 
 
 @pytest.mark.parametrize("code", [0, 5, -1, 1000])

@@ -188,6 +188,10 @@ enum TypedValue {
     Real {
         #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
         unit: Option<&'static str>,
+        #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+        min: Option<String>,
+        #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+        max: Option<String>,
         #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
         derivative: Option<usize>,
         #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
@@ -253,7 +257,13 @@ fn typed_value<V: Copy + PartialEq>(table: &[Variable<V>], variable: &Variable<V
         Start::Calculated => None,
     };
     match variable.base_type {
-        BaseType::Real => TypedValue::Real { unit: variable.unit, derivative: variable.derivative_of.map(|v| index_of(table, v)), start },
+        BaseType::Real => TypedValue::Real {
+            unit: variable.unit,
+            min: Some(variable.range.min).filter(|m| m.is_finite()).map(xs_double),
+            max: Some(variable.range.max).filter(|m| m.is_finite()).map(xs_double),
+            derivative: variable.derivative_of.map(|v| index_of(table, v)),
+            start,
+        },
         BaseType::Integer => TypedValue::Integer { min: None, max: None, start },
         BaseType::BoundedInteger { min, max } => TypedValue::Integer { min: Some(min), max: Some(max), start },
         BaseType::Boolean => TypedValue::Boolean { start },

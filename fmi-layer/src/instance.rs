@@ -225,20 +225,20 @@ impl<M: FmuModel> Instance<M> {
         Ok(())
     }
 
-    /// Looks up every value reference first, so that a bad one fails the whole call.
-    fn lookup(vrs: &[u32], accepts: impl Fn(BaseType) -> bool, kind: &str) -> Outcome<Vec<&'static Variable<M::Var>>> {
-        vrs.iter()
-            .map(|&vr| {
-                let variable = M::VARIABLES
-                    .get(vr as usize)
-                    .ok_or_else(|| Failure::error(format!("unknown value reference {vr}")))?;
-                if accepts(variable.base_type) {
-                    Ok(variable)
-                } else {
-                    Err(Failure::error(format!("{} (value reference {vr}) is not a {kind} variable", variable.name)))
-                }
-            })
-            .collect()
+    /// Checks every value reference first, so that a bad one fails the whole call; then yields
+    /// their variables (without collecting them: the per-step calls allocate nothing).
+    fn lookup<'a>(
+        vrs: &'a [u32],
+        accepts: impl Fn(BaseType) -> bool,
+        kind: &str,
+    ) -> Outcome<impl Iterator<Item = &'static Variable<M::Var>> + Clone + 'a> {
+        for &vr in vrs {
+            let variable = M::VARIABLES.get(vr as usize).ok_or_else(|| Failure::error(format!("unknown value reference {vr}")))?;
+            if !accepts(variable.base_type) {
+                return Err(Failure::error(format!("{} (value reference {vr}) is not a {kind} variable", variable.name)));
+            }
+        }
+        Ok(vrs.iter().map(|&vr| &M::VARIABLES[vr as usize]))
     }
 
     fn is_real(t: BaseType) -> bool {
@@ -264,8 +264,8 @@ impl<M: FmuModel> Instance<M> {
 
     pub fn get_real(&self, vrs: &[u32], values: &mut [f64]) -> Outcome {
         self.require_phase(READABLE)?;
-        let vars: Vec<M::Var> = Self::lookup(vrs, Self::is_real, "Real")?.iter().map(|v| v.var).collect();
-        self.state.model.reals(&vars, values);
+        let vars = Self::lookup(vrs, Self::is_real, "Real")?.map(|variable| variable.var);
+        self.state.model.reals(vars, values);
         Ok(())
     }
 
@@ -305,23 +305,31 @@ impl<M: FmuModel> Instance<M> {
 
     /// Applies a batch of changes to a copy of the model and commits only if all of it is
     /// valid: a rejected call changes nothing.
-    fn change_model<T: Copy>(
+    fn change_model<T: Copy + std::fmt::Debug>(
         &mut self,
-        found: &[&'static Variable<M::Var>],
-        values: &[T],
+        found: impl Iterator<Item = &'static Variable<M::Var>> + Clone,
+        values: impl Iterator<Item = T> + Clone,
         apply: impl Fn(&mut M, &Variable<M::Var>, T) -> Result<(), String>,
     ) -> Outcome {
         let mut candidate = self.state.model.clone();
-        for (variable, value) in found.iter().zip(values) {
-            apply(&mut candidate, variable, *value).map_err(Failure::discard)?;
+        for (variable, value) in found.clone().zip(values.clone()) {
+            apply(&mut candidate, variable, value).map_err(Failure::discard)?;
         }
         candidate.validate().map_err(Failure::discard)?;
-        candidate.refresh();
+        // Inputs feed the equations directly; only parameters change what derives from them
+        // (re-deriving on every input set would cost the master more than the step).
+        if found.clone().any(|variable| variable.causality != Causality::Input) {
+            candidate.refresh().map_err(|message| {
+                // The derived value alone would not tell the master which of its values did it.
+                let batch: Vec<String> = found.zip(values).map(|(variable, value)| format!("{} = {value:?}", variable.name)).collect();
+                Failure::discard(format!("{}: {message}", batch.join(", ")))
+            })?;
+        }
         self.state.model = candidate;
         Ok(())
     }
 
-    fn set_values<T: Copy>(
+    fn set_values<T: Copy + std::fmt::Debug>(
         &mut self,
         vrs: &[u32],
         values: &[T],
@@ -331,10 +339,10 @@ impl<M: FmuModel> Instance<M> {
     ) -> Outcome {
         self.require_phase(if kind == "Real" { SETTABLE } else { SETTABLE_DISCRETE })?;
         let found = Self::lookup(vrs, accepts, kind)?;
-        for variable in &found {
+        for variable in found.clone() {
             self.check_settable(variable)?;
         }
-        self.change_model(&found, values, store)
+        self.change_model(found, values.iter().copied(), store)
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Outcome {
@@ -342,6 +350,7 @@ impl<M: FmuModel> Instance<M> {
             if value.is_nan() {
                 return Err(format!("{} = NaN is not allowed", variable.name));
             }
+            variable.check_range(value)?;
             model.set_real(variable.var, value)
         })
     }
@@ -365,7 +374,7 @@ impl<M: FmuModel> Instance<M> {
         self.require_interface(Interface::CoSimulation)?;
         self.require_phase(&[Phase::Instantiated, Phase::Initialization, Phase::StepComplete])?;
         let found = Self::lookup(vrs, Self::is_real, "Real")?;
-        for (variable, &order) in found.iter().zip(orders) {
+        for (variable, &order) in found.clone().zip(orders) {
             if variable.causality != Causality::Input {
                 return Err(Failure::error(format!("{} is not an input", variable.name)));
             }
@@ -373,8 +382,8 @@ impl<M: FmuModel> Instance<M> {
                 return Err(Failure::error(format!("order = {order} for {} is not allowed: must be 1 or 2", variable.name)));
             }
         }
-        let pairs: Vec<(i32, f64)> = orders.iter().copied().zip(values.iter().copied()).collect();
-        self.change_model(&found, &pairs, |model, variable, (order, value)| {
+        let pairs = orders.iter().copied().zip(values.iter().copied());
+        self.change_model(found, pairs, |model, variable, (order, value)| {
             if value.is_nan() {
                 return Err(format!("der({}, {order}) = NaN is not allowed", variable.name));
             }
@@ -425,8 +434,8 @@ impl<M: FmuModel> Instance<M> {
         self.require_interface(Interface::CoSimulation)?;
         self.require_phase(&[Phase::StepComplete, Phase::StepFailed, Phase::Terminated, Phase::Error])?;
         let found = Self::lookup(vrs, Self::is_real, "Real")?;
-        let mut answers = Vec::with_capacity(found.len());
-        for (variable, &order) in found.iter().zip(orders) {
+        let mut answers = Vec::with_capacity(vrs.len());
+        for (variable, &order) in found.zip(orders) {
             if !(1..=max_order).contains(&order) {
                 return Err(Failure::error(format!(
                     "order = {order} for {} is not allowed: maxOutputDerivativeOrder is {max_order}",
@@ -451,18 +460,18 @@ impl<M: FmuModel> Instance<M> {
         let unknowns = Self::lookup(unknowns, Self::is_real, "Real")?;
         let knowns = Self::lookup(knowns, Self::is_real, "Real")?;
         // The pairs ModelStructure speaks of: outputs and derivatives against inputs and states.
-        if let Some(v) = unknowns.iter().find(|v| v.causality != Causality::Output && v.derivative_of.is_none()) {
+        if let Some(v) = unknowns.clone().find(|v| v.causality != Causality::Output && v.derivative_of.is_none()) {
             return Err(Failure::error(format!("{} is not an output or a derivative", v.name)));
         }
         let is_state = |var: M::Var| M::VARIABLES.iter().any(|v| v.derivative_of == Some(var));
-        if let Some(v) = knowns.iter().find(|v| v.causality != Causality::Input && !is_state(v.var)) {
+        if let Some(v) = knowns.clone().find(|v| v.causality != Causality::Input && !is_state(v.var)) {
             return Err(Failure::error(format!("{} is not an input or a continuous state", v.name)));
         }
         let model = &self.state.model;
-        let mut answers = Vec::with_capacity(unknowns.len());
-        for unknown in &unknowns {
+        let mut answers = Vec::with_capacity(sensitivity.len());
+        for unknown in unknowns {
             let mut sum = 0.0;
-            for (known, s) in knowns.iter().zip(seed) {
+            for (known, s) in knowns.clone().zip(seed) {
                 let partial = model
                     .partial(unknown.var, known.var)
                     .ok_or_else(|| Failure::error(format!("d {} / d {} is not provided", unknown.name, known.name)))?;

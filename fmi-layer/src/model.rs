@@ -35,14 +35,16 @@ pub trait FmuModel: Clone + Send + 'static {
     fn set_input_derivative(&mut self, var: Self::Var, order: i32, value: f64) -> Result<(), String>;
     /// Checks the whole set of values; a batch that fails it is discarded.
     fn validate(&self) -> Result<(), String>;
-    /// Called after a batch of sets is committed (recompute what derives from parameters).
-    fn refresh(&mut self);
+    /// Recomputes what derives from the parameters, after a valid batch that changed one
+    /// (batches of inputs only skip it: inputs must not feed derived values). `Err` names
+    /// a derived value the parameters make unusable; the batch is then discarded.
+    fn refresh(&mut self) -> Result<(), String>;
 
     fn real(&self, var: Self::Var) -> f64;
     /// Several Reals at once: a model whose outputs share work overrides this to do it once.
-    fn reals(&self, vars: &[Self::Var], out: &mut [f64]) {
+    fn reals(&self, vars: impl Iterator<Item = Self::Var> + Clone, out: &mut [f64]) {
         for (value, var) in out.iter_mut().zip(vars) {
-            *value = self.real(*var);
+            *value = self.real(var);
         }
     }
     fn integer(&self, var: Self::Var) -> i32;

@@ -55,6 +55,33 @@ pub struct Variable<V: 'static> {
     pub depends_on: &'static [V],
     /// For a state derivative: the continuous state it is the derivative of.
     pub derivative_of: Option<V>,
+    /// The values a Real accepts, bounds included (the XML's `min` and `max`); a value
+    /// outside is refused when it is set.
+    pub range: Range,
+}
+
+/// `0.3` or `1e9`, whichever reads better.
+fn readable(value: f64) -> String {
+    if value == 0.0 || (1e-3..1e4).contains(&value.abs()) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
+}
+
+/// A closed interval; infinite ends are unbounded (and not written into the XML).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Range {
+    pub const UNBOUNDED: Self = Self { min: f64::NEG_INFINITY, max: f64::INFINITY };
+
+    pub fn contains(&self, value: f64) -> bool {
+        self.min <= value && value <= self.max
+    }
 }
 
 /// Constructors of the common rows; a table adjusts the rest with struct-update syntax.
@@ -71,7 +98,13 @@ impl<V: Copy> Variable<V> {
             description,
             depends_on: &[],
             derivative_of: None,
+            range: Range::UNBOUNDED,
         }
+    }
+
+    /// The same row accepting only `min..=max`.
+    pub const fn within(self, min: f64, max: f64) -> Self {
+        Self { range: Range { min, max }, ..self }
     }
 
     pub const fn parameter(var: V, name: &'static str, start: f64, unit: &'static str, description: &'static str) -> Self {
@@ -94,6 +127,22 @@ impl<V: Copy> Variable<V> {
 }
 
 impl<V: Copy + PartialEq> Variable<V> {
+    /// `Err` names the variable, the value and the range when `value` lies outside it.
+    pub fn check_range(&self, value: f64) -> Result<(), String> {
+        let Range { min, max } = self.range;
+        if self.range.contains(value) {
+            return Ok(());
+        }
+        let unit = self.unit.filter(|u| !u.is_empty() && *u != "1").map(|u| format!(" {u}")).unwrap_or_default();
+        let requirement = match (min.is_finite(), max.is_finite()) {
+            (true, true) => format!("must lie in [{}, {}]{unit}", readable(min), readable(max)),
+            (true, false) => format!("must be >= {}{unit}", readable(min)),
+            (false, true) => format!("must be <= {}{unit}", readable(max)),
+            (false, false) => "must be a number".to_string(),
+        };
+        Err(format!("{} = {} is not allowed: {requirement}", self.name, readable(value)))
+    }
+
     /// The FMI `initial` attribute implied by causality (inputs have none).
     pub fn initial(&self) -> Option<&'static str> {
         match self.causality {

@@ -126,7 +126,9 @@ impl FmuModel for VehicleFmu {
         }
     }
 
-    fn refresh(&mut self) {}
+    fn refresh(&mut self) -> Result<(), String> {
+        Ok(())
+    }
 
     fn real(&self, var: Var) -> f64 {
         match var {

@@ -1,0 +1,75 @@
+"""Issue 7, bug 6: the accepted ranges. The README's table is the truth here: the XML must
+declare the same min and max, a value at a bound is accepted, the next double outside is
+refused with fmi2Discard and a message naming variable and value, and nothing changes."""
+import ctypes
+import math
+
+import numpy as np
+import pytest
+
+import fmi_ctypes as fc
+
+# The README's "Accepted ranges" (bounds included; Poisson's ratio excludes its ends).
+RANGES = {
+    "m": (1e-3, 1e7), "F_preload": (0.0, 1e9), "E_w": (1e5, 1e13), "E_r": (1e5, 1e13),
+    "nu_w": (-1.0, 0.5), "nu_r": (-1.0, 0.5), "d_w": (1e-3, 1e4), "d_r": (1e-3, math.inf),
+    "R_w_profile": (1e-3, math.inf), "R_r_head": (1e-3, math.inf), "K_user": (1e3, 1e15),
+    "c_contact": (0.0, 1e9), "y_start": (-10.0, 10.0), "v_start": (-100.0, 100.0),
+    "r": (-1e4, 1e4), "F_ext": (-1e9, 1e9),
+}
+OPEN_ENDS = {"nu_w", "nu_r"}
+
+
+def test_xml_declares_the_documented_ranges(md):
+    declared = {v.name: (v.min, v.max) for v in md.modelVariables if v.type == "Real" and (v.min or v.max)}
+    as_float = lambda bound, missing: missing if bound is None else float(bound)
+    got = {name: (as_float(lo, -math.inf), as_float(hi, math.inf)) for name, (lo, hi) in declared.items()}
+    assert got == RANGES
+
+
+@pytest.mark.parametrize("name", sorted(RANGES))
+def test_bounds_are_accepted_and_the_next_double_outside_is_refused(slave, name):
+    lo, hi = RANGES[name]
+    s = slave()
+    assert s.setup() == fc.OK and s.enter() == fc.OK
+    if name == "R_w_profile":  # a flat profile on a flat head is refused whatever the range
+        assert s.set_real({"R_r_head": 0.3}) == fc.OK
+    if name == "R_r_head":
+        assert s.set_real({"R_w_profile": 0.5}) == fc.OK
+    for bound in (lo, hi):
+        if name in OPEN_ENDS or math.isinf(bound):
+            continue
+        assert s.set_real({name: bound}) == fc.OK, s.last_logs
+        assert s.real(name) == bound
+    before = s.real(name)
+    other = "c_contact" if name == "F_ext" else "F_ext"
+    outside = [np.nextafter(lo, -math.inf), np.nextafter(hi, math.inf)]
+    for value in (v for v in outside if math.isfinite(v)):
+        assert s.set_real({name: value, other: 5.0}) == fc.DISCARD
+        [record] = s.last_logs
+        assert record.status == fc.DISCARD and record.message.startswith(f"fmi2SetReal: {name} = "), record.message
+        assert "is not allowed" in record.message
+        # the batch applied nothing, the valid value included
+        assert s.real(name) == before and s.real(other) == 0.0
+    assert s.exit() == fc.OK, s.last_logs
+
+
+def test_the_realistic_preset_lies_inside(slave):
+    realistic = {"m": 800.0, "F_preload": 75e3, "d_w": 0.92, "R_r_head": 0.3}
+    s = slave().initialize(real=realistic, integer={"stiffness_model": 3})
+    assert s.real("z_static") == pytest.approx(90e-6, rel=0.02)  # MODEL.md section 6: ~90 um
+
+
+def test_a_state_that_overflows_the_contact_force_is_refused_in_model_exchange(slave):
+    s = slave(fmu_type=fc.MODEL_EXCHANGE)
+    assert s.setup() == fc.OK and s.enter() == fc.OK and s.exit() == fc.OK
+    states = (ctypes.c_double * 2)()
+    assert s.call("fmi2GetContinuousStates", states, 2) == fc.OK
+    before = list(states)
+    absurd = (ctypes.c_double * 2)(1e300, 0.0)
+    assert s.call("fmi2SetContinuousStates", absurd, 2) == fc.DISCARD
+    [record] = s.last_logs
+    assert "x = 1e300" in record.message and "contact force of inf" in record.message, record.message
+    assert s.call("fmi2GetContinuousStates", states, 2) == fc.OK and list(states) == before
+    derivatives = (ctypes.c_double * 2)()
+    assert s.call("fmi2GetDerivatives", derivatives, 2) == fc.OK and all(map(math.isfinite, derivatives))
