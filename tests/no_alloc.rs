@@ -9,8 +9,8 @@
 //! allocate nothing: not on a rough track, not at contact losses and re-contacts, not with
 //! held or interpolated inputs.
 //!
-//! The last test does not assert: it reports (run with `-- --nocapture`) what the master's
-//! other per-step calls allocate, for BENCHMARKS.md.
+//! The last test asserts the same of the master's other per-step calls (set the rail and its
+//! derivative, get outputs and counters) and reports what debug logging of events costs.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -254,10 +254,11 @@ fn the_core_integrator_does_not_allocate() {
     assert_eq!(total, 0, "Integrator::advance allocated {total} times");
 }
 
-/// Not an assertion: what the master's other calls of one step allocate, for BENCHMARKS.md
-/// (`cargo test --release --test no_alloc -- --nocapture`).
+/// The master's other calls of one step allocate nothing either; with debug logging of events
+/// on, each located event formats its message (reported, for BENCHMARKS.md:
+/// `cargo test --release --test no_alloc -- --nocapture`).
 #[test]
-fn report_allocations_of_the_other_per_step_calls() {
+fn the_masters_other_per_step_calls_do_not_allocate() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let scenario =
         Scenario { realistic: true, y_start_over_z: 0.0, rail_amplitude: 2e-3, rail: Rail::Linear, force_amplitude: 0.0, h: 1e-3 };
@@ -300,4 +301,7 @@ fn report_allocations_of_the_other_per_step_calls() {
         eprintln!("  {name:<58} {:.2}", count as f64 / n as f64);
     }
     eprintln!("do_step with debug logging of logEvents on: {logged} allocations over {n} steps with {losses} contact losses");
+    for (name, count) in names.iter().zip(counts) {
+        assert_eq!(count, 0, "{name} allocated {count} times in {n} calls");
+    }
 }
