@@ -892,8 +892,8 @@ fn main() {
                 if count == 1 { String::new() } else { format!("{} ({:+.1} %)", verdict(change.abs() <= FLAT), change * 100.0) };
             println!("{:>10} {:>17.3} {:>26.3} {}", count, per_call, per_instance, verdict_text);
         }
-        println!("  (per second: CPU of the loop less that of its sets and gets; while those dominate the loop, as with the");
-        println!("   current fmi2SetReal, the difference is noisy: the per-call median is the robust figure)\n");
+        println!("  (per second: CPU of the loop less that of its sets and gets, the difference of two noisy numbers: the");
+        println!("   per-call median is the robust figure)\n");
     }
 
     // 5. The master's other per-step calls.

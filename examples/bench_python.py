@@ -486,6 +486,11 @@ def report(ctx, runs, out, args, started, load_before):
             family, m = min(pool.items(), key=lambda kv: kv[1]["ratio"])
             print(f"   target: HertzWheel >= {target:.0f}x faster than {label} at equal accuracy: {m['ratio']:.1f}x vs {family} "
                   f"({m['ratio_lean']:.1f}x with the lean loops): {'MET' if m['ratio'] >= target else 'MISSED'}")
+            if prefix == "pythonfmu":
+                # What any FMU could reach through this master: its own calls bound the ratio.
+                ceiling = m["cpu_at_E"] / master["FMU2Slave"][2]
+                print(f"     ceiling through fmpy's FMU2Slave: an FMU whose doStep cost nothing would be {ceiling:.1f}x faster "
+                      f"(the master's own calls take {master['FMU2Slave'][2]:.3f} s of HertzWheel's {hw['cpu']:.3f} s)")
     # Work-precision.
     print()
     print(f"2. Work-precision: every run (error against the reference; CPU and wall seconds for the {ctx.n * H:g} s run)")
