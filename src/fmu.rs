@@ -9,7 +9,7 @@ use crate::integrator::{ContactEvent, Integrator, Memory, Quadratic, State, Stat
 use crate::model::{Derived, WheelRail};
 use crate::observables::{Known, Observables, Output};
 use crate::stiffness::StiffnessModel;
-use fmi_layer::table::Start;
+use fmi_layer::table::{Causality, Start};
 
 use crate::variables::{Var, Variable, CAPABILITIES, VARIABLES};
 
@@ -421,6 +421,17 @@ impl FmuModel for WheelFmu {
 
     fn do_step(&mut self, current_time: f64, step: f64, log_event: &mut dyn FnMut(std::fmt::Arguments)) -> Result<(), StepFailure> {
         let end = current_time + step;
+        // Inputs following huge derivatives can overflow within the step: refuse it whole.
+        for (name, input) in [("r", &self.settings.rail), ("F_ext", &self.settings.external_force)] {
+            let polynomial = input.from(current_time);
+            if !(polynomial.at(end).is_finite() && polynomial.rate_at(end).is_finite()) {
+                let reason = format!(
+                    "{name} = {:e} with der({name}) = {:e}, der({name}, 2) = {:e} overflows before t = {end}",
+                    input.value, input.rate, input.acceleration
+                );
+                return Err(StepFailure { time_reached: current_time, reason });
+            }
+        }
         let dynamics = self.wheel_dynamics(current_time);
         // Snap to the master's communication point: its time is the reference.
         let mut time = current_time;
@@ -524,7 +535,10 @@ impl FmuModel for WheelFmu {
         let settings = &mut model.settings;
         for variable in settable_reals() {
             let value = input.f64()?;
-            variable.check_range(value)?;
+            // An input following its derivatives may have left its range since it was set.
+            if variable.causality != Causality::Input {
+                variable.check_range(value)?;
+            }
             *settings.real_mut(variable.var).expect("settable") = value;
         }
         settings.set_stiffness_model(input.u32()? as i32)?;

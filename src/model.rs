@@ -3,6 +3,10 @@
 
 use crate::stiffness::{self, ContactGeometry, Material, StiffnessModel, STEEL};
 
+/// The largest ratio of the principal relative curvatures the elliptic model accepts. The
+/// ellipse's axis ratio is then about 1e5; beyond, its eccentricity is lost to rounding.
+pub const MAX_CURVATURE_RATIO: f64 = 1e8;
+
 /// Standard gravity, used only to give a length scale when the preload is zero.
 const STANDARD_GRAVITY: f64 = 9.80665;
 
@@ -108,6 +112,18 @@ impl WheelRail {
                 check_radius(g.rail_head_radius, "R_r_head")?;
                 let transverse = 1.0 / g.wheel_profile_radius + 1.0 / g.rail_head_radius;
                 require(transverse > 0.0, "R_r_head", g.rail_head_radius, "wheel profile and rail head cannot both be flat (line contact)")?;
+                // Name the more curved of the two: making it smaller fixes the geometry.
+                let (name, radius) = if g.wheel_profile_radius <= g.rail_head_radius {
+                    ("R_w_profile", g.wheel_profile_radius)
+                } else {
+                    ("R_r_head", g.rail_head_radius)
+                };
+                require(
+                    g.curvature_ratio() <= MAX_CURVATURE_RATIO,
+                    name,
+                    radius,
+                    "too flat for the rolling curvature: the principal curvatures may differ by at most 1e8 (beyond, the contact is a line, not a Hertz ellipse)",
+                )?;
             }
             StiffnessModel::User => {
                 let k = self.user_stiffness;

@@ -96,6 +96,20 @@ impl ContactGeometry {
     pub fn contact_radius(&self, force: f64) -> f64 {
         self.k_a() * force.max(0.0).cbrt()
     }
+
+    /// The relative curvatures `(A, B)` in the rolling and transverse directions (A + B is
+    /// half the curvature sum): from the diameters, and from the profile and head radii.
+    pub fn principal_curvatures(&self) -> (f64, f64) {
+        let rolling = 0.5 * (2.0 * curvature(self.wheel_diameter) + 2.0 * curvature(self.rail_diameter));
+        let transverse = 0.5 * (curvature(self.wheel_profile_radius) + curvature(self.rail_head_radius));
+        (rolling, transverse)
+    }
+
+    /// The larger principal curvature over the smaller (1 for a circular contact).
+    pub fn curvature_ratio(&self) -> f64 {
+        let (a, b) = self.principal_curvatures();
+        a.max(b) / a.min(b)
+    }
 }
 
 /// Peak Hertz pressure `p_max = 3F / (2 pi a^2)` (Eq. 5); zero without load.
@@ -234,8 +248,6 @@ pub fn hertz_ellipse(curvature_a: f64, curvature_b: f64, inverse_reduced_modulus
 /// Two-body Hertz with real wheel/rail geometry: rolling-direction curvature from the wheel and
 /// rail diameters, transverse curvature from the wheel profile and rail head radii.
 pub fn elliptic_contact(geometry: &ContactGeometry) -> HertzEllipse {
-    let rolling = 0.5 * (2.0 * curvature(geometry.wheel_diameter) + 2.0 * curvature(geometry.rail_diameter));
-    let transverse =
-        0.5 * (curvature(geometry.wheel_profile_radius) + curvature(geometry.rail_head_radius));
+    let (rolling, transverse) = geometry.principal_curvatures();
     hertz_ellipse(rolling, transverse, geometry.inverse_reduced_modulus())
 }

@@ -16,8 +16,9 @@
 //!   (fmi-standard #407, #1284/#1301) accepted either way;
 //! - the README's documented behaviour: an illegal call or bad argument is fmi2Error and moves
 //!   the instance to the error state, where only Reset, FreeInstance, the gets,
-//!   SetDebugLogging and the FMU-state functions are accepted; a rejected value (NaN, infinite
-//!   input, non-physical parameter) is fmi2Discard and changes nothing, batch-wise; a partial
+//!   SetDebugLogging and the FMU-state functions are accepted; a rejected value (NaN, outside
+//!   the accepted ranges, non-physical geometry) is fmi2Discard and changes nothing,
+//!   batch-wise; a partial
 //!   step is fmi2Discard with fmi2LastSuccessfulTime and fmi2Terminated; fmi2Fatal only after
 //!   an internal panic, which this fuzzer never provokes (tests/robust_abi.rs does).
 //!
@@ -32,9 +33,7 @@
 //!
 //! CI runs `DEFAULT_CASES` sequences of up to `DEFAULT_LENGTH` calls from a fixed seed.
 //! `HERTZWHEEL_FUZZ_CASES=n`, `HERTZWHEEL_FUZZ_LENGTH=n` and `HERTZWHEEL_FUZZ_SEED=n` run
-//! other campaigns; `HERTZWHEEL_FUZZ_STRICT=1` also fails on the known, reported deviations
-//! (see `KNOWN_DEVIATIONS` and ROBUSTNESS.md), which otherwise have their own tests in
-//! tests/robust_abi.rs.
+//! other campaigns (ROBUSTNESS.md records them).
 
 #[path = "robust_ffi/mod.rs"]
 mod robust_ffi;
@@ -488,8 +487,12 @@ impl Settings {
             ok &= rate.is_finite() && acc.is_finite();
         }
         match self.stiffness_model {
-            // the elliptic model needs a curved profile or rail head
-            3 => ok &= 1.0 / g("R_w_profile") + 1.0 / g("R_r_head") > 0.0,
+            // the elliptic model: principal curvatures within a factor 1e8 (README)
+            3 => {
+                let rolling = 1.0 / g("d_w") + 1.0 / g("d_r");
+                let transverse = 0.5 * (1.0 / g("R_w_profile") + 1.0 / g("R_r_head"));
+                ok &= transverse > 0.0 && rolling.max(transverse) / rolling.min(transverse) <= 1e8;
+            }
             1 | 2 | 4 => {}
             _ => ok = false,
         }

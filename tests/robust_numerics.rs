@@ -317,12 +317,14 @@ fn every_combination_of_declared_parameter_ranges_gives_usable_derived_values() 
     use hertzwheel::stiffness::StiffnessModel;
     use hertzwheel::variables::{Var, VARIABLES};
     let range = |var: Var| VARIABLES.iter().find(|v| v.var == var).unwrap().range;
-    // Poisson's ratio is open at both ends; the others are closed.
-    let ends = |var: Var| {
+    // Poisson's ratio is open at both ends; the others are closed. An infinite end (flat)
+    // stands with the largest finite value, the nearly flat.
+    let ends = |var: Var| -> Vec<f64> {
         let r = range(var);
         match var {
-            Var::WheelPoisson | Var::RailPoisson => [r.min + 1e-12, r.max - 1e-12],
-            _ => [r.min, r.max],
+            Var::WheelPoisson | Var::RailPoisson => vec![r.min + 1e-12, r.max - 1e-12],
+            _ if r.max.is_infinite() => vec![r.min, f64::MAX, r.max],
+            _ => vec![r.min, r.max],
         }
     };
     let vars = [
@@ -362,8 +364,19 @@ fn every_combination_of_declared_parameter_ranges_gives_usable_derived_values() 
             checked += 1;
         }
     };
-    for corner in 0..1_u32 << vars.len() {
-        let values: Vec<f64> = vars.iter().enumerate().map(|(k, &v)| ends(v)[(corner >> k & 1) as usize]).collect();
+    // Every combination of ends: a mixed-radix count over the variables.
+    let radices: Vec<usize> = vars.iter().map(|&v| ends(v).len()).collect();
+    for corner in 0..radices.iter().product::<usize>() {
+        let mut rest = corner;
+        let values: Vec<f64> = vars
+            .iter()
+            .zip(&radices)
+            .map(|(&v, &n)| {
+                let value = ends(v)[rest % n];
+                rest /= n;
+                value
+            })
+            .collect();
         check(&values);
     }
     let mut seed = 0x7a11_u64;
@@ -375,7 +388,7 @@ fn every_combination_of_declared_parameter_ranges_gives_usable_derived_values() 
         let values: Vec<f64> = vars
             .iter()
             .map(|&v| {
-                let [lo, hi] = ends(v);
+                let (lo, hi) = (ends(v)[0], *ends(v).last().unwrap());
                 let u = uniform();
                 match v {
                     Var::WheelPoisson | Var::RailPoisson => lo + u * (hi - lo),

@@ -73,3 +73,21 @@ def test_a_state_that_overflows_the_contact_force_is_refused_in_model_exchange(s
     assert s.call("fmi2GetContinuousStates", states, 2) == fc.OK and list(states) == before
     derivatives = (ctypes.c_double * 2)()
     assert s.call("fmi2GetDerivatives", derivatives, 2) == fc.OK and all(map(math.isfinite, derivatives))
+
+
+def test_the_elliptic_model_refuses_a_line_contact_by_the_documented_curvature_rule(slave):
+    """README: A = 1/d_w + 1/d_r, B = (1/R_w_profile + 1/R_r_head)/2, max/min <= 1e8."""
+    d_w = 0.8461
+    rolling = 1 / d_w
+    flattest = 1 / (2 * rolling / 1e8)   # R_r_head at which B = A / 1e8, with a flat profile
+    for factor, expected in [(0.99, fc.OK), (1.01, fc.DISCARD)]:
+        s = slave()
+        assert s.setup() == fc.OK and s.enter() == fc.OK
+        assert s.set_integer({"stiffness_model": 3}) == fc.OK
+        status = s.set_real({"d_w": d_w, "R_w_profile": math.inf, "R_r_head": factor * flattest})
+        assert status == expected, s.last_logs
+        if expected == fc.DISCARD:
+            [record] = s.last_logs
+            assert record.message.startswith("fmi2SetReal: R_r_head = ") and "1e8" in record.message, record.message
+        else:
+            assert s.exit() == fc.OK and math.isfinite(s.real("K")) and s.real("K") > 0
