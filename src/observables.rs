@@ -1,6 +1,7 @@
-//! The wheel's outputs at one instant, their first two time derivatives (for
+//! The first two time derivatives of the wheel's outputs at one instant (for
 //! `fmi2GetRealOutputDerivatives`) and their partial derivatives with respect to the knowns
-//! `r`, `F_ext`, `x`, `v` (for `fmi2GetDirectionalDerivative`), all in closed form.
+//! `r`, `F_ext`, `x`, `v` (for `fmi2GetDirectionalDerivative`), all in closed form. The
+//! outputs' values themselves are cheaper to get from the motion directly (`fmu.rs`).
 
 use crate::integrator::{State, WheelDynamics};
 use crate::model::Derived;
@@ -29,10 +30,9 @@ pub enum Known {
 const OUTPUTS: usize = 7;
 const KNOWNS: usize = 4;
 
-/// Outputs, time derivatives of orders 1 and 2, and partials, at one instant.
+/// Time derivatives of orders 1 and 2 and partials of the outputs, at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Observables {
-    values: [f64; OUTPUTS],
     rates: [[f64; OUTPUTS]; 2],
     partials: [[f64; KNOWNS]; OUTPUTS],
 }
@@ -78,7 +78,6 @@ impl Observables {
         let snap = (force_acceleration - force2) / m;
         let forces = [contact_force, force1, force2];
         // a = c F^(1/3) and p_max = 3F / (2 pi a^2) = (3 / (2 pi c^2)) F^(1/3).
-        let (radius, pressure) = derived.contact_patch(contact_force);
         let (radius_rates, radius_slope) = rates_of_power_of_force(derived.radius_coefficient, 1.0 / 3.0, forces);
         let pressure_coefficient = 3.0 / (2.0 * std::f64::consts::PI * derived.radius_coefficient.powi(2));
         let (pressure_rates, pressure_slope) = rates_of_power_of_force(pressure_coefficient, 1.0 / 3.0, forces);
@@ -90,26 +89,21 @@ impl Observables {
         let mut acceleration_partials = scaled(-1.0 / m);
         acceleration_partials[1] += 1.0 / m;
 
-        let mut observables = Self { values: [0.0; OUTPUTS], rates: [[0.0; OUTPUTS]; 2], partials: [[0.0; KNOWNS]; OUTPUTS] };
-        let mut put = |output: Output, value: f64, rates: [f64; 2], partials: [f64; KNOWNS]| {
+        let mut observables = Self { rates: [[0.0; OUTPUTS]; 2], partials: [[0.0; KNOWNS]; OUTPUTS] };
+        let mut put = |output: Output, rates: [f64; 2], partials: [f64; KNOWNS]| {
             let i = output as usize;
-            observables.values[i] = value;
             observables.rates[0][i] = rates[0];
             observables.rates[1][i] = rates[1];
             observables.partials[i] = partials;
         };
-        put(Output::Displacement, y[0], [y[1], a], [0.0, 0.0, 1.0, 0.0]);
-        put(Output::Velocity, y[1], [a, jerk], [0.0, 0.0, 0.0, 1.0]);
-        put(Output::Acceleration, a, [jerk, snap], acceleration_partials);
-        put(Output::Deflection, delta, [delta1, delta2], [-1.0, 0.0, 1.0, 0.0]);
-        put(Output::ContactForce, contact_force, [force1, force2], force_partials);
-        put(Output::ContactRadius, radius, radius_rates, scaled(radius_slope));
-        put(Output::PeakPressure, pressure, pressure_rates, scaled(pressure_slope));
+        put(Output::Displacement, [y[1], a], [0.0, 0.0, 1.0, 0.0]);
+        put(Output::Velocity, [a, jerk], [0.0, 0.0, 0.0, 1.0]);
+        put(Output::Acceleration, [jerk, snap], acceleration_partials);
+        put(Output::Deflection, [delta1, delta2], [-1.0, 0.0, 1.0, 0.0]);
+        put(Output::ContactForce, [force1, force2], force_partials);
+        put(Output::ContactRadius, radius_rates, scaled(radius_slope));
+        put(Output::PeakPressure, pressure_rates, scaled(pressure_slope));
         observables
-    }
-
-    pub fn value(&self, output: Output) -> f64 {
-        self.values[output as usize]
     }
 
     /// The time derivative of order 1 or 2.
