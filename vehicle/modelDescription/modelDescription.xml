@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="VehicleSuspension" guid="{137186f8-c25f-4d31-d64c-ec47186f95bf}" description="A sprung mass on a primary suspension spring and damper above one wheel; couple its F_susp to HertzWheel's F_ext and HertzWheel's x, v to its x_wheel, v_wheel" version="0.1.0" generationTool="fmi-layer (serde + quick-xml)" generationDateAndTime="2026-12-13T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="VehicleSuspension" guid="{4bde2024-3963-2234-65ff-6090b812700a}" description="A sprung mass on a primary suspension spring and damper above one wheel; couple its F_susp to HertzWheel's F_ext and HertzWheel's x, v to its x_wheel, v_wheel" version="0.1.0" generationTool="fmi-layer (serde + quick-xml)" generationDateAndTime="2026-12-13T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="VehicleSuspension" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="VehicleSuspension" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -35,19 +35,19 @@
   <DefaultExperiment startTime="0" stopTime="1" tolerance="0.00000001" stepSize="0.0001"/>
   <ModelVariables>
     <ScalarVariable name="m_s" valueReference="0" description="sprung mass carried by this wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="4000"/>
+      <Real unit="kg" min="0.001" max="10000000" start="4000"/>
     </ScalarVariable>
     <ScalarVariable name="k_p" valueReference="1" description="primary suspension stiffness" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="1200000"/>
+      <Real unit="N/m" min="1" max="10000000000" start="1200000"/>
     </ScalarVariable>
     <ScalarVariable name="c_p" valueReference="2" description="primary suspension damping" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="20000"/>
+      <Real unit="N.s/m" min="0" max="1000000000" start="20000"/>
     </ScalarVariable>
     <ScalarVariable name="x_wheel" valueReference="3" description="wheel centre displacement (HertzWheel's x), positive down" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-10000" max="10000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="v_wheel" valueReference="4" description="wheel centre velocity (HertzWheel's v)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0"/>
+      <Real unit="m/s" min="-1000000" max="1000000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="z_body" valueReference="5" description="sprung-mass displacement from its static position, positive down (continuous state)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>

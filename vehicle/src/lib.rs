@@ -184,6 +184,11 @@ impl FmuModel for VehicleFmu {
             0.0,
         );
         let next = (system * step).exp() * Vector3::new(self.body[0], self.body[1], 1.0);
+        // The exponential of a stiff system over a huge step can overflow: refuse the step.
+        if !(next[0].is_finite() && next[1].is_finite()) {
+            let reason = format!("the body's motion over h = {step:e} s is not representable (z = {:e} m, z' = {:e} m/s)", next[0], next[1]);
+            return Err(StepFailure { time_reached: current_time, reason });
+        }
         self.body = [next[0], next[1]];
         self.time = current_time + step;
         Ok(())

@@ -41,11 +41,11 @@ pub const UNITS: &[Unit] = &[
 const ON_EVERYTHING: &[Var] = &[Var::WheelDisplacement, Var::WheelVelocity, Var::BodyDisplacement, Var::BodyVelocity];
 
 pub const VARIABLES: &[Variable] = &[
-    Variable::parameter(Var::SprungMass, "m_s", 4000.0, "kg", "sprung mass carried by this wheel"),
-    Variable::parameter(Var::SpringStiffness, "k_p", 1.2e6, "N/m", "primary suspension stiffness"),
-    Variable::parameter(Var::DamperRate, "c_p", 2.0e4, "N.s/m", "primary suspension damping"),
-    Variable::input(Var::WheelDisplacement, "x_wheel", "m", "wheel centre displacement (HertzWheel's x), positive down"),
-    Variable::input(Var::WheelVelocity, "v_wheel", "m/s", "wheel centre velocity (HertzWheel's v)"),
+    Variable::parameter(Var::SprungMass, "m_s", 4000.0, "kg", "sprung mass carried by this wheel").within(1e-3, 1e7),
+    Variable::parameter(Var::SpringStiffness, "k_p", 1.2e6, "N/m", "primary suspension stiffness").within(1.0, 1e10),
+    Variable::parameter(Var::DamperRate, "c_p", 2.0e4, "N.s/m", "primary suspension damping").within(0.0, 1e9),
+    Variable::input(Var::WheelDisplacement, "x_wheel", "m", "wheel centre displacement (HertzWheel's x), positive down").within(-1e4, 1e4),
+    Variable::input(Var::WheelVelocity, "v_wheel", "m/s", "wheel centre velocity (HertzWheel's v)").within(-1e6, 1e6),
     Variable::output(Var::BodyDisplacement, "z_body", "m", &[Var::BodyDisplacement], "sprung-mass displacement from its static position, positive down (continuous state)"),
     Variable {
         derivative_of: Some(Var::BodyDisplacement),
