@@ -91,3 +91,14 @@ def test_the_elliptic_model_refuses_a_line_contact_by_the_documented_curvature_r
             assert record.message.startswith("fmi2SetReal: R_r_head = ") and "1e8" in record.message, record.message
         else:
             assert s.exit() == fc.OK and math.isfinite(s.real("K")) and s.real("K") > 0
+
+
+def test_a_step_whose_rail_polynomial_would_overflow_cannot_start(slave):
+    """ROBUSTNESS.md bug 8: der(r, 2) = f64::MAX is finite, but r(t) = MAX t^2/2 overflows by t = 3 s."""
+    s = slave().initialize()
+    order, value = (ctypes.c_int * 1)(2), (ctypes.c_double * 1)(np.finfo(float).max)
+    assert s.call("fmi2SetRealInputDerivatives", fc.vr_array([fc.VR["r"]]), 1, order, value) == fc.OK
+    assert s.do_step(0.0, 3.0) == fc.ERROR
+    [record] = fc.logged(s.last_logs, fc.ERROR, "fmi2DoStep")
+    assert "could not start" in record.message and "overflows" in record.message, record.message
+    assert all(map(math.isfinite, s.get_real(["x", "v", "a", "delta", "Fc"])))
