@@ -237,20 +237,6 @@ impl WheelFmu {
         }
     }
 
-    /// Refuses what would make the motion at the current instant non-finite: finite inputs
-    /// and states far enough apart overflow the contact force.
-    fn check_motion(&self) -> Result<(), String> {
-        let values = self.output_values();
-        if values.acceleration.is_finite() {
-            return Ok(());
-        }
-        let s = &self.settings;
-        Err(format!(
-            "x = {:e}, v = {:e} with r = {:e}, F_ext = {:e} give a contact force of {:e} N and an acceleration of {:e} m/s2",
-            values.state[0], values.state[1], s.rail.value, s.external_force.value, values.contact_force, values.acceleration
-        ))
-    }
-
     fn statistics(&self) -> Statistics {
         self.run.as_ref().map(|run| run.integrator.statistics).unwrap_or_default()
     }
@@ -353,14 +339,26 @@ impl FmuModel for WheelFmu {
     }
 
     fn validate(&self) -> Result<(), String> {
-        self.settings.validate()?;
-        self.check_motion()
+        self.settings.validate()
     }
 
     fn refresh(&mut self) -> Result<(), String> {
         self.derived = self.settings.wheel.derive();
-        self.derived.check()?;
-        self.check_motion()
+        self.derived.check()
+    }
+
+    /// Refuses what would make the motion at the current instant non-finite: finite inputs
+    /// and states far enough apart overflow the contact force.
+    fn check_current_instant(&self) -> Result<(), String> {
+        let values = self.output_values();
+        if values.acceleration.is_finite() {
+            return Ok(());
+        }
+        let s = &self.settings;
+        Err(format!(
+            "x = {:e}, v = {:e} with r = {:e}, F_ext = {:e} give a contact force of {:e} N and an acceleration of {:e} m/s2",
+            values.state[0], values.state[1], s.rail.value, s.external_force.value, values.contact_force, values.acceleration
+        ))
     }
 
     fn real(&self, var: Var) -> f64 {
@@ -479,7 +477,7 @@ impl FmuModel for WheelFmu {
             return Err(format!("{name} = {value} is not allowed: must be finite"));
         }
         let previous = std::mem::replace(&mut self.run_mut().state, State::new(states[0], states[1]));
-        self.check_motion().inspect_err(|_| self.run_mut().state = previous)
+        self.check_current_instant().inspect_err(|_| self.run_mut().state = previous)
     }
 
     fn derivatives(&self, out: &mut [f64]) {
@@ -581,7 +579,7 @@ impl FmuModel for WheelFmu {
             let memory = Memory { proposed_step, contact_side, statistics };
             model.run = Some(Run { integrator: Integrator::resume(tolerance, memory), state });
         }
-        model.check_motion()?;
+        model.check_current_instant()?;
         Ok(model)
     }
 }

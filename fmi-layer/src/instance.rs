@@ -325,6 +325,7 @@ impl<M: FmuModel> Instance<M> {
                 Failure::discard(format!("{}: {message}", batch.join(", ")))
             })?;
         }
+        candidate.check_current_instant().map_err(Failure::discard)?;
         self.state.model = candidate;
         Ok(())
     }

@@ -39,6 +39,11 @@ pub trait FmuModel: Clone + Send + 'static {
     /// (batches of inputs only skip it: inputs must not feed derived values). `Err` names
     /// a derived value the parameters make unusable; the batch is then discarded.
     fn refresh(&mut self) -> Result<(), String>;
+    /// Last check of every batch, once derived values are current: whether the model can be
+    /// evaluated at the current instant (e.g. no force overflows). `Err` discards the batch.
+    fn check_current_instant(&self) -> Result<(), String> {
+        Ok(())
+    }
 
     fn real(&self, var: Self::Var) -> f64;
     /// Several Reals at once: a model whose outputs share work overrides this to do it once.
