@@ -110,7 +110,7 @@ impl WheelRail {
             StiffnessModel::Elliptic => {
                 check_radius(g.wheel_profile_radius, "R_w_profile")?;
                 check_radius(g.rail_head_radius, "R_r_head")?;
-                let transverse = 1.0 / g.wheel_profile_radius + 1.0 / g.rail_head_radius;
+                let (_, transverse) = g.principal_curvatures();
                 require(transverse > 0.0, "R_r_head", g.rail_head_radius, "wheel profile and rail head cannot both be flat (line contact)")?;
                 // Name the more curved of the two: making it smaller fixes the geometry.
                 let (name, radius) = if g.wheel_profile_radius <= g.rail_head_radius {
